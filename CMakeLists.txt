@@ -1,0 +1,145 @@
+cmake_minimum_required(VERSION 3.16)
+project(centerpose_track)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+find_package(catkin REQUIRED COMPONENTS
+  roscpp nodelet pluginlib std_msgs geometry_msgs sensor_msgs visualization_msgs
+  diagnostic_msgs diagnostic_updater image_transport image_geometry cv_bridge
+  tf2 tf2_ros tf2_geometry_msgs tf2_eigen rosbag message_generation)
+find_package(Eigen3 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d dnn)
+find_package(nlohmann_json REQUIRED)
+find_package(yaml-cpp REQUIRED)
+
+add_message_files(FILES TrackedCuboid.msg TrackedCuboidArray.msg)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES centerpose_track_core centerpose_track_io centerpose_track_eval
+            centerpose_track_render centerpose_track_nodelet
+  CATKIN_DEPENDS roscpp nodelet std_msgs geometry_msgs sensor_msgs visualization_msgs
+                 diagnostic_msgs diagnostic_updater image_transport image_geometry
+                 cv_bridge tf2 tf2_ros tf2_geometry_msgs tf2_eigen message_runtime
+  DEPENDS EIGEN3 OpenCV)
+
+# ---------------------------------------------------------------------------
+# Layer 1: the ROS-free libraries (Eigen + OpenCV only). Their include path has
+# no ROS directory, so a ROS header in them fails the build.
+# ---------------------------------------------------------------------------
+set(CPT_CORE_INCLUDES ${PROJECT_SOURCE_DIR}/include ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+
+file(GLOB CPT_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
+add_library(centerpose_track_core ${CPT_CORE_SOURCES})
+target_include_directories(centerpose_track_core PUBLIC ${CPT_CORE_INCLUDES})
+target_link_libraries(centerpose_track_core PUBLIC ${OpenCV_LIBS})
+
+file(GLOB CPT_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
+add_library(centerpose_track_io ${CPT_IO_SOURCES})
+target_include_directories(centerpose_track_io PUBLIC ${CPT_CORE_INCLUDES})
+target_link_libraries(centerpose_track_io PUBLIC centerpose_track_core nlohmann_json::nlohmann_json)
+
+file(GLOB CPT_EVAL_SOURCES CONFIGURE_DEPENDS src/eval/*.cpp)
+add_library(centerpose_track_eval ${CPT_EVAL_SOURCES})
+target_include_directories(centerpose_track_eval PUBLIC ${CPT_CORE_INCLUDES})
+target_link_libraries(centerpose_track_eval PUBLIC centerpose_track_core centerpose_track_io)
+
+file(GLOB CPT_RENDER_SOURCES CONFIGURE_DEPENDS src/render/*.cpp)
+add_library(centerpose_track_render ${CPT_RENDER_SOURCES})
+target_include_directories(centerpose_track_render PUBLIC ${CPT_CORE_INCLUDES})
+target_link_libraries(centerpose_track_render PUBLIC centerpose_track_core centerpose_track_io)
+
+set(CPT_ROS_FREE_LIBS centerpose_track_core centerpose_track_io centerpose_track_eval centerpose_track_render)
+
+# ROS-free command-line tools: one executable per src/tools/<name>.cpp.
+file(GLOB CPT_TOOL_SOURCES CONFIGURE_DEPENDS src/tools/*.cpp)
+foreach(tool_src ${CPT_TOOL_SOURCES})
+  get_filename_component(tool ${tool_src} NAME_WE)
+  add_executable(${tool} ${tool_src})
+  target_link_libraries(${tool} ${CPT_ROS_FREE_LIBS})
+  install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+endforeach()
+
+# ---------------------------------------------------------------------------
+# Layer 2: the nodelet on top of the core, and layer 3: the node that loads it.
+# ---------------------------------------------------------------------------
+file(GLOB CPT_ROS_SOURCES CONFIGURE_DEPENDS src/ros/*.cpp)
+add_library(centerpose_track_nodelet ${CPT_ROS_SOURCES})
+target_include_directories(centerpose_track_nodelet PUBLIC include ${catkin_INCLUDE_DIRS})
+target_link_libraries(centerpose_track_nodelet ${CPT_ROS_FREE_LIBS} ${catkin_LIBRARIES} yaml-cpp)
+add_dependencies(centerpose_track_nodelet ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+
+add_executable(tracker_node src/nodes/tracker_node.cpp)
+target_include_directories(tracker_node PRIVATE include ${catkin_INCLUDE_DIRS})
+target_link_libraries(tracker_node ${catkin_LIBRARIES})
+
+# ROS tools (bag writer, demo report): one executable per src/ros_tools/<name>.cpp.
+file(GLOB CPT_ROS_TOOL_SOURCES CONFIGURE_DEPENDS src/ros_tools/*.cpp)
+foreach(tool_src ${CPT_ROS_TOOL_SOURCES})
+  get_filename_component(tool ${tool_src} NAME_WE)
+  add_executable(${tool} ${tool_src})
+  target_include_directories(${tool} PRIVATE include ${catkin_INCLUDE_DIRS})
+  target_link_libraries(${tool} centerpose_track_nodelet ${CPT_ROS_FREE_LIBS} ${catkin_LIBRARIES})
+  add_dependencies(${tool} ${PROJECT_NAME}_generate_messages_cpp)
+  install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+endforeach()
+
+# ---------------------------------------------------------------------------
+# Benchmarks (Google Benchmark): one per bench/<name>.cpp. Not tests.
+# ---------------------------------------------------------------------------
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  file(GLOB CPT_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
+  foreach(bench_src ${CPT_BENCH_SOURCES})
+    get_filename_component(bench ${bench_src} NAME_WE)
+    add_executable(${bench} ${bench_src})
+    target_link_libraries(${bench} ${CPT_ROS_FREE_LIBS} benchmark::benchmark)
+  endforeach()
+endif()
+
+install(TARGETS centerpose_track_core centerpose_track_io centerpose_track_eval
+                centerpose_track_render centerpose_track_nodelet
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+install(TARGETS tracker_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY launch config models DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+catkin_install_python(PROGRAMS scripts/plot_sequence_errors.py
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+# ---------------------------------------------------------------------------
+# Tests: every test/unit/test_*.cpp is a gtest of the ROS-free libraries (no
+# roscore); every test/ros/*.test is a rostest.
+# ---------------------------------------------------------------------------
+if(CATKIN_ENABLE_TESTING)
+  file(GLOB CPT_GTEST_SOURCES CONFIGURE_DEPENDS test/unit/test_*.cpp)
+  foreach(test_src ${CPT_GTEST_SOURCES})
+    get_filename_component(test_name ${test_src} NAME_WE)
+    catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    target_link_libraries(${test_name} ${CPT_ROS_FREE_LIBS})
+    target_compile_definitions(${test_name} PRIVATE CPT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endforeach()
+
+  find_package(rostest REQUIRED)
+  # C++ rostest nodes: one per test/ros/<name>.cpp.
+  file(GLOB CPT_ROSTEST_NODES CONFIGURE_DEPENDS test/ros/*.cpp)
+  foreach(node_src ${CPT_ROSTEST_NODES})
+    get_filename_component(node ${node_src} NAME_WE)
+    add_rostest_gtest_executable(${node} ${node_src})
+    target_include_directories(${node} PRIVATE include ${catkin_INCLUDE_DIRS})
+    target_link_libraries(${node} centerpose_track_nodelet ${CPT_ROS_FREE_LIBS} ${catkin_LIBRARIES})
+    add_dependencies(${node} ${PROJECT_NAME}_generate_messages_cpp)
+  endforeach()
+  file(GLOB CPT_ROSTESTS CONFIGURE_DEPENDS test/ros/*.test)
+  foreach(rostest_file ${CPT_ROSTESTS})
+    add_rostest(${rostest_file})
+  endforeach()
+endif()

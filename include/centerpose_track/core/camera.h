@@ -1,0 +1,38 @@
+// Pinhole camera intrinsics with optional OpenCV distortion, and projection of
+// points given in the REP-103 camera optical frame (x right, y down, z forward).
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include "centerpose_track/core/cuboid.h"
+
+namespace centerpose_track {
+
+struct CameraIntrinsics {
+  int width = 0;   // image size in pixels
+  int height = 0;
+  double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;  // pixels
+  // OpenCV order (k1, k2, p1, p2[, k3...]); empty = no distortion.
+  std::vector<double> distortion;
+
+  // Fails on zero or non-finite focal lengths and empty image sizes.
+  bool isValid() const;
+  cv::Matx33d K() const;
+  cv::Mat distortionCoeffs() const;  // 1xN CV_64F, or empty
+  bool hasDistortion() const;
+
+  // Projects a point in the camera optical frame to pixels (with distortion).
+  // Returns false for points at or behind the camera (z <= 0).
+  bool project(const Eigen::Vector3d& p_camera, Eigen::Vector2d* pixel) const;
+};
+
+// Projects the 9 keypoints of a cuboid with pose T_camera_object.
+// Returns false if any keypoint lies at or behind the camera.
+bool projectCuboid(const CameraIntrinsics& camera, const Eigen::Isometry3d& T_camera_object,
+                   const Eigen::Vector3d& dimensions, Keypoints2d* keypoints_px);
+
+}  // namespace centerpose_track

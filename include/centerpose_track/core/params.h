@@ -1,0 +1,47 @@
+// Every threshold and constant of the tracking core in one struct, with the
+// defaults of SPEC sections 2, 4 and 5. The nodelet and the tools fill it from
+// their configuration; nothing in the core hard-codes these numbers.
+#pragma once
+
+namespace centerpose_track {
+
+enum class AssociationMethod { kGreedy = 0, kHungarian = 1 };
+
+struct CoreParams {
+  // --- Decoder (SPEC 2) ---
+  int max_detections = 100;          // K: centre peaks kept after NMS
+  double vis_thresh = 0.3;           // keep detections with score above this
+  double hm_hp_thresh = 0.1;         // heatmap corner valid above this score
+  int hm_hp_window = 11;             // window side (cells) for heatmap-corner moments
+  double hm_corner_max_dist = 0.5;   // x max(w, h): heatmap corner near displacement corner
+  double box_nms_iou = 0.5;          // soft-NMS IoU scale on 2D boxes
+  double soft_nms_sigma = 0.5;       // Gaussian soft-NMS
+  // Std (cells) given to displacement corners of models without an uncertainty
+  // head ("CenterPose w/ filtering": the heatmap std stands in for it).
+  double default_disp_sigma_cells = 1.0;
+  double default_scale_sigma = 0.1;  // relative dims std without an uncertainty head
+
+  // --- Tracker (SPEC 4) ---
+  AssociationMethod association = AssociationMethod::kGreedy;
+  double new_thresh = 0.3;           // births above this score
+  int max_age = 5;                   // frames a track may coast unmatched
+  int confirm_hits = 2;              // hits before a tentative track is confirmed
+  double velocity_variance_px2 = 20.0;  // R_velocity
+  double process_noise_px2 = 1.0;    // Q diagonal (position and velocity)
+  // Corner confidence k = max(1 - c^((a - sigma)/(a - b)), 0) (SPEC 4.7).
+  double confidence_a = 9.0;
+  double confidence_b = 3.0;
+  double confidence_c = 0.15;
+  double pnp_min_confidence = 0.15;  // corners with k below are left out of PnP
+  double output_min_mean_confidence = 0.25;  // tracks output only above this mean k
+
+  // --- PnP (SPEC 3) ---
+  int pnp_min_corners = 4;
+  int pnp_epnp_below = 6;            // EPnP start with fewer corners than this
+
+  // --- Prior renderer (SPEC 5) ---
+  double prior_min_score = 0.1;      // tracks drawn at or above this score
+  double prior_min_overlap = 0.7;    // CornerNet radius overlap
+};
+
+}  // namespace centerpose_track

@@ -1,0 +1,48 @@
+// Letterbox similarity transform, SPEC section 1: centre (W/2, H/2) to the input
+// centre, the long side max(W, H) to the input side.
+#include "centerpose_track/core/letterbox.h"
+
+#include <algorithm>
+
+#include <opencv2/imgproc.hpp>
+
+namespace centerpose_track {
+
+Letterbox::Letterbox(int image_width, int image_height, int input_size, int output_stride)
+    : image_width_(image_width), image_height_(image_height), input_size_(input_size),
+      output_stride_(output_stride) {
+  const double long_side = std::max(image_width, image_height);
+  scale_ = input_size / long_side;
+  // input = scale * (image - c) + input/2, with c = (W/2, H/2).
+  shift_ = Eigen::Vector2d(0.5 * input_size - scale_ * 0.5 * image_width,
+                           0.5 * input_size - scale_ * 0.5 * image_height);
+}
+
+Eigen::Vector2d Letterbox::imageToInput(const Eigen::Vector2d& image_px) const {
+  return scale_ * image_px + shift_;
+}
+
+Eigen::Vector2d Letterbox::inputToImage(const Eigen::Vector2d& input_px) const {
+  return (input_px - shift_) / scale_;
+}
+
+Eigen::Vector2d Letterbox::imageToOutput(const Eigen::Vector2d& image_px) const {
+  return imageToInput(image_px) / output_stride_;
+}
+
+Eigen::Vector2d Letterbox::outputToImage(const Eigen::Vector2d& output_cell) const {
+  return inputToImage(output_cell * output_stride_);
+}
+
+cv::Mat Letterbox::imageToInputAffine() const {
+  return (cv::Mat_<double>(2, 3) << scale_, 0.0, shift_.x(), 0.0, scale_, shift_.y());
+}
+
+cv::Mat Letterbox::warpToInput(const cv::Mat& image) const {
+  cv::Mat input;
+  cv::warpAffine(image, input, imageToInputAffine(), cv::Size(input_size_, input_size_),
+                 cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  return input;
+}
+
+}  // namespace centerpose_track
