@@ -112,8 +112,10 @@ install(TARGETS tracker_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATIO
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY launch config models DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
-catkin_install_python(PROGRAMS scripts/plot_sequence_errors.py
-  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+file(GLOB CPT_PY_SCRIPTS CONFIGURE_DEPENDS scripts/*.py)
+if(CPT_PY_SCRIPTS)
+  catkin_install_python(PROGRAMS ${CPT_PY_SCRIPTS} DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+endif()
 
 # ---------------------------------------------------------------------------
 # Tests: every test/unit/test_*.cpp is a gtest of the ROS-free libraries (no

@@ -23,6 +23,10 @@ struct CoreParams {
 
   // --- Tracker (SPEC 4) ---
   AssociationMethod association = AssociationMethod::kGreedy;
+  // Paper Table I ablations: "w/o filtering" turns both off (the network's
+  // fused corners and dimensions are used directly, tracks still associate).
+  bool use_kalman_filter = true;
+  bool use_dimension_filter = true;
   double new_thresh = 0.3;           // births above this score
   int max_age = 5;                   // frames a track may coast unmatched
   int confirm_hits = 2;              // hits before a tentative track is confirmed
