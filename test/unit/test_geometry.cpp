@@ -5,6 +5,8 @@
 #include "centerpose_track/core/cuboid.h"
 #include "centerpose_track/core/letterbox.h"
 
+#include <opencv2/imgproc.hpp>
+
 using namespace centerpose_track;
 
 TEST(CuboidTest, KeypointOrderIsObjectronLexicographic) {

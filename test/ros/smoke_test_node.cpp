@@ -1,0 +1,86 @@
+// rostest node: publishes one calibrated Image + CameraInfo pair at a time and
+// checks that the tracker answers each with an array stamped like the image.
+#include <gtest/gtest.h>
+
+#include <image_transport/image_transport.h>
+#include <ros/ros.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+
+#include "centerpose_track/TrackedCuboidArray.h"
+
+namespace {
+
+sensor_msgs::Image makeImage(const ros::Time& stamp) {
+  sensor_msgs::Image image;
+  image.header.stamp = stamp;
+  image.header.frame_id = "smoke_optical_frame";
+  image.width = 320;
+  image.height = 240;
+  image.encoding = "bgr8";
+  image.step = image.width * 3;
+  image.data.assign(image.step * image.height, 128);
+  return image;
+}
+
+sensor_msgs::CameraInfo makeInfo(const sensor_msgs::Image& image) {
+  sensor_msgs::CameraInfo info;
+  info.header = image.header;
+  info.width = image.width;
+  info.height = image.height;
+  info.distortion_model = "plumb_bob";
+  info.D = {0, 0, 0, 0, 0};
+  info.K = {300, 0, 160, 0, 300, 120, 0, 0, 1};
+  info.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  info.P = {300, 0, 160, 0, 0, 300, 120, 0, 0, 0, 1, 0};
+  return info;
+}
+
+}  // namespace
+
+TEST(SmokeTest, OutputCarriesImageStampAndFrame) {
+  ros::NodeHandle nh, pnh("~");
+  std::string image_topic, output_topic;
+  pnh.param<std::string>("image_topic", image_topic, "/camera/image_raw");
+  pnh.param<std::string>("output_topic", output_topic, "/centerpose_tracker/cuboids");
+
+  std::vector<centerpose_track::TrackedCuboidArray> received;
+  ros::Subscriber sub = nh.subscribe<centerpose_track::TrackedCuboidArray>(
+      output_topic, 10, [&](const centerpose_track::TrackedCuboidArray::ConstPtr& m) { received.push_back(*m); });
+  image_transport::ImageTransport it(nh);
+  image_transport::CameraPublisher pub = it.advertiseCamera(image_topic, 1);
+
+  // Wait until the tracker is connected both ways (lazy subscription).
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(30.0);
+  while ((sub.getNumPublishers() == 0 || pub.getNumSubscribers() == 0) && ros::WallTime::now() < deadline) {
+    ros::spinOnce();
+    ros::WallDuration(0.05).sleep();
+  }
+  ASSERT_GT(sub.getNumPublishers(), 0u) << "tracker does not publish " << output_topic;
+  ASSERT_GT(pub.getNumSubscribers(), 0u) << "tracker does not subscribe " << image_topic;
+
+  std::vector<ros::Time> sent;
+  for (int i = 0; i < 5; ++i) {
+    const ros::Time stamp(1700000000 + i, 250000000);
+    const sensor_msgs::Image image = makeImage(stamp);
+    pub.publish(image, makeInfo(image));
+    sent.push_back(stamp);
+    // One frame at a time: the tracker keeps only the newest frame (queue 1).
+    const ros::WallTime wait_until = ros::WallTime::now() + ros::WallDuration(10.0);
+    while (received.size() < sent.size() && ros::WallTime::now() < wait_until) {
+      ros::spinOnce();
+      ros::WallDuration(0.01).sleep();
+    }
+  }
+  ASSERT_EQ(received.size(), sent.size());
+  for (size_t i = 0; i < sent.size(); ++i) {
+    EXPECT_EQ(received[i].header.stamp, sent[i]);
+    EXPECT_EQ(received[i].header.frame_id, "smoke_optical_frame");
+  }
+}
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "smoke_test_node");
+  return RUN_ALL_TESTS();
+}
