@@ -90,19 +90,6 @@ foreach(tool_src ${CPT_ROS_TOOL_SOURCES})
   install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
 
-# ---------------------------------------------------------------------------
-# Benchmarks (Google Benchmark): one per bench/<name>.cpp. Not tests.
-# ---------------------------------------------------------------------------
-find_package(benchmark QUIET)
-if(benchmark_FOUND)
-  file(GLOB CPT_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
-  foreach(bench_src ${CPT_BENCH_SOURCES})
-    get_filename_component(bench ${bench_src} NAME_WE)
-    add_executable(${bench} ${bench_src})
-    target_link_libraries(${bench} ${CPT_ROS_FREE_LIBS} benchmark::benchmark)
-  endforeach()
-endif()
-
 install(TARGETS centerpose_track_core centerpose_track_io centerpose_track_eval
                 centerpose_track_render centerpose_track_nodelet
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -143,5 +130,16 @@ if(CATKIN_ENABLE_TESTING)
   file(GLOB CPT_ROSTESTS CONFIGURE_DEPENDS test/ros/*.test)
   foreach(rostest_file ${CPT_ROSTESTS})
     add_rostest(${rostest_file})
+  endforeach()
+
+  # Benchmarks (Google Benchmark): one per bench/<name>.cpp, built with the
+  # tests (`catkin_make tests`) but never run by them.
+  find_package(benchmark REQUIRED)
+  file(GLOB CPT_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
+  foreach(bench_src ${CPT_BENCH_SOURCES})
+    get_filename_component(bench ${bench_src} NAME_WE)
+    add_executable(${bench} EXCLUDE_FROM_ALL ${bench_src})
+    target_link_libraries(${bench} ${CPT_ROS_FREE_LIBS} benchmark::benchmark)
+    add_dependencies(tests ${bench})
   endforeach()
 endif()
