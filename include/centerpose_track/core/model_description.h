@@ -1,0 +1,60 @@
+// The model description: the small YAML file shipped beside every ONNX model
+// (docs/model_description.md) that says how to feed it and what it emits
+// (SPEC section 1: input size, stride, normalisation, inputs, heads).
+// Read with cv::FileStorage, validated with one message naming the file.
+#pragma once
+
+#include <array>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace centerpose_track {
+
+enum class Architecture {
+  kCenterPose,       // one input (image); no tracking heads
+  kCenterPoseTrack,  // image, pre_img, pre_hm, pre_hm_hp; adds tracking heads
+};
+
+// Network input names (docs/model_description.md).
+namespace input {
+constexpr const char* kImage = "image";          // 3 x S x S, normalised frame
+constexpr const char* kPreImg = "pre_img";       // 3 x S x S, previous normalised frame
+constexpr const char* kPreHm = "pre_hm";         // 1 x S x S, 0..1 prior centres
+constexpr const char* kPreHmHp = "pre_hm_hp";    // 8 x S x S, 0..1 prior corners
+}  // namespace input
+
+struct ModelDescription {
+  std::string name;
+  std::string category;  // free text ("box", "cup"...); may be empty
+  Architecture architecture = Architecture::kCenterPoseTrack;
+  int input_size = 0;     // side S of the square network input, px
+  int output_stride = 4;  // input px per head cell
+  // Per network input channel, in channel_order: x_c = (pixel_c / 255 - mean[c]) / std[c].
+  std::array<double, 3> mean{{0.408, 0.447, 0.470}};
+  std::array<double, 3> std{{0.289, 0.274, 0.278}};
+  bool channel_order_rgb = false;  // false: channel 0 is blue (BGR, the reference)
+  bool heatmaps_activated = true;  // true: hm / hm_hp leave the graph as probabilities
+  double uncertainty_lambda = 0.25;
+  std::vector<std::string> inputs;                    // ONNX input names, as listed
+  std::vector<std::pair<std::string, int>> outputs;   // head name -> channels, as listed
+
+  int outputSize() const { return output_stride > 0 ? input_size / output_stride : 0; }
+  bool isTracking() const { return architecture == Architecture::kCenterPoseTrack; }
+  // Channels of a head, or 0 when the model does not emit it.
+  int channels(const std::string& head_name) const;
+  // Channels every input must have (image 3, pre_img 3, pre_hm 1, pre_hm_hp 8), 0 if unknown.
+  static int inputChannels(const std::string& input_name);
+};
+
+// Checks every rule of docs/model_description.md. Returns "" when valid, else the
+// first problem in words (no file name: the caller adds it).
+std::string validateModelDescription(const ModelDescription& description);
+
+// Reads and validates a description file. On failure returns false and sets
+// *error (when non-null) to "<path>: <problem>".
+bool loadModelDescription(const std::string& path, ModelDescription* description, std::string* error);
+
+const char* architectureName(Architecture architecture);
+
+}  // namespace centerpose_track

@@ -1,0 +1,34 @@
+// The declared inputs and outputs (names, shapes) of an ONNX model, read from the
+// file's protobuf without the onnx library. OnnxNetwork uses it to check a model
+// against its description (docs/model_description.md): OpenCV DNN 4.6 neither
+// lists its inputs nor rejects an input of another size than the one declared.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace centerpose_track {
+
+struct OnnxValueInfo {
+  std::string name;
+  // One entry per dimension: the fixed size, or -1 for a symbolic / unknown one.
+  std::vector<int64_t> shape;
+};
+
+struct OnnxGraphInfo {
+  std::vector<OnnxValueInfo> inputs;   // graph inputs that are not initializers
+  std::vector<OnnxValueInfo> outputs;
+
+  const OnnxValueInfo* findInput(const std::string& name) const;
+  const OnnxValueInfo* findOutput(const std::string& name) const;
+};
+
+// Parses the model file. Returns false and sets *error on an unreadable file or
+// malformed protobuf.
+bool readOnnxGraphInfo(const std::string& onnx_path, OnnxGraphInfo* info, std::string* error);
+
+// "1x3x256x256" ("?" for unknown dimensions).
+std::string shapeToString(const std::vector<int64_t>& shape);
+
+}  // namespace centerpose_track

@@ -1,0 +1,101 @@
+// The CenterPose / CenterPoseTrack network on OpenCV DNN (SPEC section 1): loads
+// an ONNX model with its description (docs/model_description.md), checks one
+// against the other, and turns a frame (+ the tracklet prior, paper sec. III-A)
+// into Heads.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/dnn.hpp>
+
+#include "centerpose_track/core/heads.h"
+#include "centerpose_track/core/letterbox.h"
+#include "centerpose_track/core/model_description.h"
+#include "centerpose_track/core/preprocess.h"
+#include "centerpose_track/core/prior_renderer.h"
+
+namespace centerpose_track {
+
+struct OnnxNetworkOptions {
+  // cv::setNumThreads at load (it is process-wide: it also sets the threads of
+  // every other OpenCV call). <= 0 leaves OpenCV's current setting.
+  int num_threads = 0;
+};
+
+struct InferenceStats {
+  double preprocess_ms = 0.0;  // letterbox + normalise
+  double forward_ms = 0.0;     // cv::dnn forward
+  double copy_ms = 0.0;        // outputs -> Heads (+ sigmoid, NaN scrub)
+  int nonfinite_count = 0;     // NaN / Inf values replaced in the outputs
+};
+
+// Blobs as the network takes them, all 1 x C x S x S CV_32F. pre_* are used only
+// by centerpose_track models; an empty pre_hm / pre_hm_hp means zeros.
+struct NetworkInputs {
+  cv::Mat image;      // C = 3, normalised
+  cv::Mat pre_img;    // C = 3, normalised (empty: the image itself)
+  cv::Mat pre_hm;     // C = 1, 0..1
+  cv::Mat pre_hm_hp;  // C = 8, 0..1
+};
+
+// Replaces NaN / +-Inf by `replacement`; returns how many there were.
+int scrubNonFinite(float* data, size_t count, float replacement = 0.0f);
+int scrubNonFinite(HeadTensor* tensor, float replacement = 0.0f);
+// Logistic sigmoid in place.
+void sigmoidInPlace(HeadTensor* tensor);
+
+class OnnxNetwork {
+ public:
+  // Loads and checks a model. On failure returns nullptr and sets *error to
+  // "<file>: <what was expected> <what was found>". Checks: both files readable;
+  // the description valid; the ONNX graph's inputs are exactly the description's,
+  // each 1 x C x S x S; every listed head is a graph output; one forward pass on
+  // zeros gives each head as 1 x C x S/stride x S/stride.
+  static std::unique_ptr<OnnxNetwork> load(const std::string& onnx_path, const std::string& description_path,
+                                           std::string* error, const OnnxNetworkOptions& options = {});
+  // The description beside a model: "<dir>/<stem>.yaml" for "<dir>/<stem>.onnx".
+  static std::string descriptionPathFor(const std::string& onnx_path);
+
+  // One frame (8-bit BGR, any size). For centerpose_track models pre_img is the
+  // previous frame given to infer() (this frame on the first call and after
+  // reset()), pre_hm / pre_hm_hp come from `prior` (nullptr: zeros; sizes must be
+  // 1 / 8 x S x S). Plain centerpose models ignore `prior`. hm / hm_hp come out as
+  // probabilities; NaN / Inf outputs become 0 (counted in stats). Throws
+  // std::invalid_argument on a bad image or prior, std::runtime_error if OpenCV fails.
+  Heads infer(const cv::Mat& image_bgr, const PriorHeatmaps* prior = nullptr, InferenceStats* stats = nullptr);
+  // The network on ready blobs (no preprocessing, no pre_img bookkeeping).
+  Heads forward(const NetworkInputs& inputs, InferenceStats* stats = nullptr);
+  // Forgets the previous frame (a new sequence starts).
+  void reset() { has_previous_ = false; }
+
+  const InferenceStats& lastStats() const { return last_stats_; }
+  const ModelDescription& description() const { return description_; }
+  bool isTracking() const { return description_.isTracking(); }
+  int inputSize() const { return description_.input_size; }
+  // The letterbox infer() applies to a frame of this size (decoder, renderer).
+  Letterbox letterboxFor(int image_width, int image_height) const {
+    return preprocessor_.letterboxFor(image_width, image_height);
+  }
+  // The preprocessed blob of the last infer() (what pre_img will be next frame).
+  const cv::Mat& lastInputBlob() const { return current_blob_; }
+
+ private:
+  OnnxNetwork() = default;
+  // Runs the net; on failure throws std::runtime_error with the model's name.
+  Heads runNet(const NetworkInputs& inputs, InferenceStats* stats);
+
+  ModelDescription description_;
+  std::string onnx_path_;
+  cv::dnn::Net net_;
+  Preprocessor preprocessor_;
+  std::vector<std::string> output_names_;  // requested by name, description order
+  cv::Mat current_blob_, previous_blob_;
+  cv::Mat zeros_pre_hm_, zeros_pre_hm_hp_;
+  bool has_previous_ = false;
+  InferenceStats last_stats_;
+};
+
+}  // namespace centerpose_track

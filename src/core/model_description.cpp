@@ -1,0 +1,255 @@
+// Reading and validating the model description (docs/model_description.md):
+// cv::FileStorage YAML, every rule checked with one message naming the file.
+#include "centerpose_track/core/model_description.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include <opencv2/core.hpp>
+
+#include "centerpose_track/core/heads.h"
+
+namespace centerpose_track {
+namespace {
+
+struct HeadRule {
+  const char* name;
+  int channels;  // 0: one per category (>= 1)
+  bool tracking_only;
+  bool required;
+};
+
+// SPEC section 1. The uncertainty heads are optional but come as a pair.
+const HeadRule kHeadRules[] = {
+    {head::kHm, 0, false, true},          {head::kWh, 2, false, true},
+    {head::kHps, 16, false, true},        {head::kReg, 2, false, true},
+    {head::kHmHp, 8, false, true},        {head::kHpOffset, 2, false, true},
+    {head::kScale, 3, false, true},       {head::kTracking, 2, true, true},
+    {head::kTrackingHp, 16, true, true},  {head::kHpsUncertainty, 16, false, false},
+    {head::kScaleUncertainty, 3, false, false},
+};
+
+const HeadRule* findHeadRule(const std::string& name) {
+  for (const HeadRule& rule : kHeadRules)
+    if (name == rule.name) return &rule;
+  return nullptr;
+}
+
+std::string knownHeadList() {
+  std::string list;
+  for (const HeadRule& rule : kHeadRules) list += (list.empty() ? "" : ", ") + std::string(rule.name);
+  return list;
+}
+
+// cv::FileStorage keeps a trailing "# comment" in plain strings: drop it.
+std::string plainString(const cv::FileNode& node) {
+  std::string s = node.string();
+  const size_t hash = s.find(" #");
+  if (hash != std::string::npos) s = s.substr(0, hash);
+  if (!s.empty() && s[0] == '#') s.clear();
+  const size_t last = s.find_last_not_of(" \t");
+  return last == std::string::npos ? std::string() : s.substr(0, last + 1);
+}
+
+// Reads the file's fields; type errors are reported, the rules come later.
+class Reader {
+ public:
+  explicit Reader(const cv::FileStorage& fs) : fs_(fs) {}
+  const std::string& problem() const { return problem_; }
+
+  cv::FileNode need(const char* key) {
+    cv::FileNode node = fs_[key];
+    if (node.empty() && problem_.empty()) problem_ = std::string("missing key '") + key + "'";
+    return node;
+  }
+  bool has(const char* key) const { return !fs_[key].empty(); }
+
+  std::string text(const char* key) {
+    cv::FileNode node = need(key);
+    if (node.empty()) return "";
+    if (!node.isString()) return setProblem(std::string("'") + key + "' must be a string"), "";
+    return plainString(node);
+  }
+  int integer(const char* key) {
+    cv::FileNode node = need(key);
+    if (node.empty()) return 0;
+    if (!node.isInt()) return setProblem(std::string("'") + key + "' must be an integer"), 0;
+    return int(node);
+  }
+  double number(const char* key) {
+    cv::FileNode node = need(key);
+    if (node.empty()) return 0.0;
+    if (!node.isInt() && !node.isReal()) return setProblem(std::string("'") + key + "' must be a number"), 0.0;
+    return double(node);
+  }
+  std::array<double, 3> triple(const char* key) {
+    std::array<double, 3> v{{0.0, 0.0, 0.0}};
+    cv::FileNode node = need(key);
+    if (node.empty()) return v;
+    if (!node.isSeq() || node.size() != 3) return setProblem(std::string("'") + key + "' must be a list of 3 numbers"), v;
+    for (int i = 0; i < 3; ++i) {
+      if (!node[i].isInt() && !node[i].isReal()) return setProblem(std::string("'") + key + "' must be a list of 3 numbers"), v;
+      v[i] = double(node[i]);
+    }
+    return v;
+  }
+  std::vector<std::string> names(const char* key) {
+    std::vector<std::string> out;
+    cv::FileNode node = need(key);
+    if (node.empty()) return out;
+    if (!node.isSeq()) return setProblem(std::string("'") + key + "' must be a list of names"), out;
+    for (const cv::FileNode& item : node) {
+      if (!item.isString()) return setProblem(std::string("'") + key + "' must be a list of names"), out;
+      out.push_back(plainString(item));
+    }
+    return out;
+  }
+  std::vector<std::pair<std::string, int>> heads(const char* key) {
+    std::vector<std::pair<std::string, int>> out;
+    cv::FileNode node = need(key);
+    if (node.empty()) return out;
+    if (!node.isMap()) return setProblem(std::string("'") + key + "' must be a map {head: channels, ...}"), out;
+    for (const cv::FileNode& item : node) {
+      if (!item.isInt()) return setProblem("output '" + item.name() + "' must have an integer channel count"), out;
+      out.emplace_back(item.name(), int(item));
+    }
+    return out;
+  }
+
+ private:
+  void setProblem(const std::string& why) {
+    if (problem_.empty()) problem_ = why;
+  }
+  const cv::FileStorage& fs_;
+  std::string problem_;
+};
+
+}  // namespace
+
+const char* architectureName(Architecture architecture) {
+  return architecture == Architecture::kCenterPoseTrack ? "centerpose_track" : "centerpose";
+}
+
+int ModelDescription::channels(const std::string& head_name) const {
+  for (const auto& output : outputs)
+    if (output.first == head_name) return output.second;
+  return 0;
+}
+
+int ModelDescription::inputChannels(const std::string& input_name) {
+  if (input_name == input::kImage || input_name == input::kPreImg) return 3;
+  if (input_name == input::kPreHm) return 1;
+  if (input_name == input::kPreHmHp) return 8;
+  return 0;
+}
+
+std::string validateModelDescription(const ModelDescription& d) {
+  if (d.name.empty()) return "'name' is empty";
+  if (d.input_size <= 0) return "'input_size' must be > 0, found " + std::to_string(d.input_size);
+  if (d.output_stride <= 0) return "'output_stride' must be > 0, found " + std::to_string(d.output_stride);
+  if (d.input_size % d.output_stride != 0) {
+    return "'input_size' (" + std::to_string(d.input_size) + ") must be a multiple of 'output_stride' (" +
+           std::to_string(d.output_stride) + ")";
+  }
+  for (int c = 0; c < 3; ++c) {
+    if (!std::isfinite(d.mean[c])) return "'mean' must hold finite numbers";
+    if (!(d.std[c] > 0.0) || !std::isfinite(d.std[c])) return "'std' must hold 3 numbers > 0";
+  }
+  if (!(d.uncertainty_lambda > 0.0)) return "'uncertainty_lambda' must be > 0";
+
+  // Inputs: exactly the architecture's set, each once.
+  std::vector<std::string> expected = {input::kImage};
+  if (d.isTracking()) expected = {input::kImage, input::kPreImg, input::kPreHm, input::kPreHmHp};
+  std::set<std::string> seen;
+  for (const std::string& name : d.inputs) {
+    if (!seen.insert(name).second) return "input '" + name + "' is listed twice";
+    if (std::find(expected.begin(), expected.end(), name) == expected.end()) {
+      return "input '" + name + "' is not an input of a " + architectureName(d.architecture) + " model (expected " +
+             (d.isTracking() ? "image, pre_img, pre_hm, pre_hm_hp" : "image") + ")";
+    }
+  }
+  for (const std::string& name : expected) {
+    if (!seen.count(name)) return std::string("a ") + architectureName(d.architecture) + " model needs input '" + name + "'";
+  }
+
+  // Outputs: known heads, the right channel counts, the architecture's required set.
+  std::set<std::string> heads;
+  for (const auto& output : d.outputs) {
+    const HeadRule* rule = findHeadRule(output.first);
+    if (!rule) return "unknown head '" + output.first + "' (known heads: " + knownHeadList() + ")";
+    if (!heads.insert(output.first).second) return "head '" + output.first + "' is listed twice";
+    if (rule->channels == 0 ? output.second < 1 : output.second != rule->channels) {
+      return "head '" + output.first + "' must have " +
+             (rule->channels == 0 ? std::string("at least 1 channel (one per category)")
+                                  : std::to_string(rule->channels) + " channels") +
+             ", found " + std::to_string(output.second);
+    }
+    if (rule->tracking_only && !d.isTracking()) {
+      return "head '" + output.first + "' needs architecture centerpose_track (the file says centerpose)";
+    }
+  }
+  for (const HeadRule& rule : kHeadRules) {
+    if (rule.required && (!rule.tracking_only || d.isTracking()) && !heads.count(rule.name)) {
+      return std::string("a ") + architectureName(d.architecture) + " model needs head '" + rule.name + "'";
+    }
+  }
+  if (heads.count(head::kHpsUncertainty) != heads.count(head::kScaleUncertainty)) {
+    return "heads 'hps_uncertainty' and 'scale_uncertainty' come together: list both or neither";
+  }
+  return "";
+}
+
+bool loadModelDescription(const std::string& path, ModelDescription* description, std::string* error) {
+  auto fail = [&](const std::string& why) {
+    if (error) *error = path + ": " + why;
+    return false;
+  };
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML)) return fail("cannot open the file");
+  } catch (const cv::Exception& e) {
+    return fail("not a valid OpenCV YAML file (the first line must be %YAML:1.0 or %YAML 1.0): " + e.msg);
+  }
+
+  ModelDescription d;
+  Reader read(fs);
+  d.name = read.text("name");
+  if (read.has("category")) d.category = read.text("category");
+  const std::string architecture = read.text("architecture");
+  d.input_size = read.integer("input_size");
+  d.output_stride = read.integer("output_stride");
+  d.mean = read.triple("mean");
+  d.std = read.triple("std");
+  std::string channel_order = "bgr";
+  if (read.has("channel_order")) channel_order = read.text("channel_order");
+  const int activated = read.integer("heatmaps_activated");
+  if (read.has("uncertainty_lambda")) d.uncertainty_lambda = read.number("uncertainty_lambda");
+  d.inputs = read.names("inputs");
+  d.outputs = read.heads("outputs");
+  if (!read.problem().empty()) return fail(read.problem());
+
+  if (architecture == "centerpose_track") {
+    d.architecture = Architecture::kCenterPoseTrack;
+  } else if (architecture == "centerpose") {
+    d.architecture = Architecture::kCenterPose;
+  } else {
+    return fail("unknown architecture '" + architecture + "' (expected centerpose_track or centerpose)");
+  }
+  if (channel_order == "bgr" || channel_order == "rgb") {
+    d.channel_order_rgb = channel_order == "rgb";
+  } else {
+    return fail("unknown channel_order '" + channel_order + "' (expected bgr or rgb)");
+  }
+  if (activated != 0 && activated != 1) {
+    return fail("'heatmaps_activated' must be 0 or 1, found " + std::to_string(activated));
+  }
+  d.heatmaps_activated = activated == 1;
+
+  const std::string problem = validateModelDescription(d);
+  if (!problem.empty()) return fail(problem);
+  *description = d;
+  return true;
+}
+
+}  // namespace centerpose_track

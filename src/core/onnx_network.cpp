@@ -1,0 +1,287 @@
+// The network stage on OpenCV DNN (SPEC section 1, paper sec. III-A): model and
+// description checked against each other at load; per frame: preprocess, feed
+// image (+ pre_img, pre_hm, pre_hm_hp), forward by output name, copy into Heads.
+#include "centerpose_track/core/onnx_network.h"
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <stdexcept>
+
+#include "centerpose_track/core/onnx_graph_info.h"
+
+namespace centerpose_track {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+bool isHeatmap(const std::string& name) { return name == head::kHm || name == head::kHmHp; }
+
+cv::Mat zerosBlob(int channels, int size) {
+  const int sizes[4] = {1, channels, size, size};
+  return cv::Mat(4, sizes, CV_32F, cv::Scalar(0));
+}
+
+std::string blobShape(const cv::Mat& m) {
+  std::string s;
+  for (int i = 0; i < m.dims; ++i) s += (i ? "x" : "") + std::to_string(m.size[i]);
+  return s.empty() ? "empty" : s;
+}
+
+// A 1 x C x S x S view of a prior HeadTensor (no copy: setInput copies).
+cv::Mat priorBlob(const HeadTensor& t, int channels, int size, const char* what) {
+  if (t.channels != channels || t.height != size || t.width != size ||
+      t.data.size() != size_t(channels) * size * size) {
+    throw std::invalid_argument(std::string("OnnxNetwork: ") + what + " must be " + std::to_string(channels) + "x" +
+                                std::to_string(size) + "x" + std::to_string(size) + ", got " +
+                                std::to_string(t.channels) + "x" + std::to_string(t.height) + "x" +
+                                std::to_string(t.width));
+  }
+  const int sizes[4] = {1, channels, size, size};
+  return cv::Mat(4, sizes, CV_32F, const_cast<float*>(t.data.data()));
+}
+
+void checkBlob(const cv::Mat& m, int channels, int size, const char* what) {
+  if (m.dims != 4 || m.type() != CV_32F || m.size[0] != 1 || m.size[1] != channels || m.size[2] != size ||
+      m.size[3] != size) {
+    throw std::invalid_argument(std::string("OnnxNetwork: input ") + what + " must be a 1x" +
+                                std::to_string(channels) + "x" + std::to_string(size) + "x" + std::to_string(size) +
+                                " CV_32F blob, got " + blobShape(m));
+  }
+}
+
+// Inputs and outputs of the graph against the description (names, shapes).
+std::string checkGraph(const OnnxGraphInfo& graph, const ModelDescription& d) {
+  const int s = d.input_size;
+  for (const std::string& name : d.inputs) {
+    const OnnxValueInfo* in = graph.findInput(name);
+    if (!in) {
+      std::string found;
+      for (const OnnxValueInfo& v : graph.inputs) found += (found.empty() ? "" : ", ") + v.name;
+      return "the model has no input '" + name + "' (its inputs: " + found + ")";
+    }
+    const std::vector<int64_t> expected = {1, ModelDescription::inputChannels(name), s, s};
+    bool ok = in->shape.size() == 4;
+    for (size_t i = 0; ok && i < 4; ++i) ok = in->shape[i] < 0 || in->shape[i] == expected[i];
+    if (!ok) {
+      return "input '" + name + "' should be " + shapeToString(expected) + " (input_size " + std::to_string(s) +
+             ") but the model declares " + shapeToString(in->shape);
+    }
+  }
+  for (const OnnxValueInfo& in : graph.inputs) {
+    bool listed = false;
+    for (const std::string& name : d.inputs) listed = listed || name == in.name;
+    if (!listed) {
+      return "the model has input '" + in.name + "' that the description does not list (a " +
+             architectureName(d.architecture) + " model takes only the inputs listed there)";
+    }
+  }
+  for (const auto& output : d.outputs) {
+    if (!graph.findOutput(output.first)) {
+      std::string found;
+      for (const OnnxValueInfo& v : graph.outputs) found += (found.empty() ? "" : ", ") + v.name;
+      return "the model has no output '" + output.first + "' (its outputs: " + found + ")";
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
+int scrubNonFinite(float* data, size_t count, float replacement) {
+  int replaced = 0;
+  for (size_t i = 0; i < count; ++i) {
+    if (!std::isfinite(data[i])) {
+      data[i] = replacement;
+      ++replaced;
+    }
+  }
+  return replaced;
+}
+
+int scrubNonFinite(HeadTensor* tensor, float replacement) {
+  return scrubNonFinite(tensor->data.data(), tensor->data.size(), replacement);
+}
+
+void sigmoidInPlace(HeadTensor* tensor) {
+  for (float& v : tensor->data) v = 1.0f / (1.0f + std::exp(-v));
+}
+
+std::string OnnxNetwork::descriptionPathFor(const std::string& onnx_path) {
+  const size_t slash = onnx_path.find_last_of('/');
+  const size_t dot = onnx_path.find_last_of('.');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return onnx_path + ".yaml";
+  return onnx_path.substr(0, dot) + ".yaml";
+}
+
+std::unique_ptr<OnnxNetwork> OnnxNetwork::load(const std::string& onnx_path, const std::string& description_path,
+                                               std::string* error, const OnnxNetworkOptions& options) {
+  auto fail = [&](const std::string& file, const std::string& why) -> std::unique_ptr<OnnxNetwork> {
+    if (error) *error = file + ": " + why;
+    return nullptr;
+  };
+  // 1. The description, then the ONNX file's declared inputs and outputs.
+  std::unique_ptr<OnnxNetwork> network(new OnnxNetwork());
+  std::string why;
+  if (!loadModelDescription(description_path, &network->description_, &why)) {
+    if (error) *error = why;
+    return nullptr;
+  }
+  const ModelDescription& d = network->description_;
+  if (!std::ifstream(onnx_path, std::ios::binary).good()) return fail(onnx_path, "cannot open the file");
+  OnnxGraphInfo graph;
+  if (!readOnnxGraphInfo(onnx_path, &graph, &why)) {
+    if (error) *error = why;
+    return nullptr;
+  }
+  why = checkGraph(graph, d);
+  if (!why.empty()) return fail(onnx_path, why + " [description: " + description_path + "]");
+
+  // 2. OpenCV DNN on the CPU.
+  if (options.num_threads > 0) cv::setNumThreads(options.num_threads);
+  try {
+    network->net_ = cv::dnn::readNetFromONNX(onnx_path);
+  } catch (const cv::Exception& e) {
+    return fail(onnx_path, "OpenCV DNN cannot read the model: " + e.msg);
+  }
+  if (network->net_.empty()) return fail(onnx_path, "OpenCV DNN read an empty network");
+  network->net_.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+  network->net_.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+  network->onnx_path_ = onnx_path;
+  for (const auto& output : d.outputs) network->output_names_.push_back(output.first);
+  network->preprocessor_ = Preprocessor(d);
+  network->zeros_pre_hm_ = zerosBlob(1, d.input_size);
+  network->zeros_pre_hm_hp_ = zerosBlob(8, d.input_size);
+
+  // 3. One forward pass on zeros: every head must come out 1 x C x S/stride x S/stride.
+  NetworkInputs zeros;
+  zeros.image = zerosBlob(3, d.input_size);
+  std::vector<cv::Mat> outs;
+  try {
+    network->net_.setInput(zeros.image, input::kImage);
+    if (d.isTracking()) {
+      network->net_.setInput(zeros.image, input::kPreImg);
+      network->net_.setInput(network->zeros_pre_hm_, input::kPreHm);
+      network->net_.setInput(network->zeros_pre_hm_hp_, input::kPreHmHp);
+    }
+    network->net_.forward(outs, network->output_names_);
+  } catch (const cv::Exception& e) {
+    return fail(onnx_path, "forward pass on zeros failed: " + e.msg);
+  }
+  if (outs.size() != d.outputs.size()) {
+    return fail(onnx_path, "OpenCV DNN returned " + std::to_string(outs.size()) + " outputs for " +
+                               std::to_string(d.outputs.size()) + " requested");
+  }
+  const int cells = d.outputSize();
+  for (size_t i = 0; i < outs.size(); ++i) {
+    const cv::Mat& m = outs[i];
+    const int channels = d.outputs[i].second;
+    if (m.dims != 4 || m.size[0] != 1 || m.size[1] != channels || m.size[2] != cells || m.size[3] != cells) {
+      return fail(onnx_path, "output '" + d.outputs[i].first + "' should be 1x" + std::to_string(channels) + "x" +
+                                 std::to_string(cells) + "x" + std::to_string(cells) + " (description " +
+                                 description_path + ") but the model gives " + blobShape(m));
+    }
+  }
+  return network;
+}
+
+Heads OnnxNetwork::infer(const cv::Mat& image_bgr, const PriorHeatmaps* prior, InferenceStats* stats) {
+  // Check everything before any state changes, so a bad call leaves pre_img alone.
+  if (image_bgr.empty() || image_bgr.type() != CV_8UC3) {
+    throw std::invalid_argument("OnnxNetwork::infer: expected a non-empty 8-bit BGR image (CV_8UC3), got " +
+                                cv::typeToString(image_bgr.type()) + (image_bgr.empty() ? " (empty)" : ""));
+  }
+  NetworkInputs inputs;
+  if (isTracking() && prior) {
+    const int s = description_.input_size;
+    inputs.pre_hm = priorBlob(prior->pre_hm, 1, s, "pre_hm");
+    inputs.pre_hm_hp = priorBlob(prior->pre_hm_hp, 8, s, "pre_hm_hp");
+  }
+
+  InferenceStats local;
+  const Clock::time_point start = Clock::now();
+  // The previous frame's blob becomes pre_img; this frame's goes to current_blob_.
+  std::swap(current_blob_, previous_blob_);
+  preprocessor_.run(image_bgr, &current_blob_);
+  local.preprocess_ms = msSince(start);
+
+  inputs.image = current_blob_;
+  if (isTracking()) inputs.pre_img = has_previous_ ? previous_blob_ : current_blob_;
+  has_previous_ = true;
+  Heads heads = runNet(inputs, &local);
+  last_stats_ = local;
+  if (stats) *stats = local;
+  return heads;
+}
+
+Heads OnnxNetwork::forward(const NetworkInputs& inputs, InferenceStats* stats) {
+  InferenceStats local;
+  Heads heads = runNet(inputs, &local);
+  last_stats_ = local;
+  if (stats) *stats = local;
+  return heads;
+}
+
+Heads OnnxNetwork::runNet(const NetworkInputs& in, InferenceStats* stats) {
+  const int s = description_.input_size;
+  checkBlob(in.image, 3, s, input::kImage);
+  const cv::Mat& pre_img = in.pre_img.empty() ? in.image : in.pre_img;
+  const cv::Mat& pre_hm = in.pre_hm.empty() ? zeros_pre_hm_ : in.pre_hm;
+  const cv::Mat& pre_hm_hp = in.pre_hm_hp.empty() ? zeros_pre_hm_hp_ : in.pre_hm_hp;
+  if (isTracking()) {
+    checkBlob(pre_img, 3, s, input::kPreImg);
+    checkBlob(pre_hm, 1, s, input::kPreHm);
+    checkBlob(pre_hm_hp, 8, s, input::kPreHmHp);
+  }
+
+  Clock::time_point start = Clock::now();
+  std::vector<cv::Mat> outs;
+  try {
+    net_.setInput(in.image, input::kImage);
+    if (isTracking()) {
+      net_.setInput(pre_img, input::kPreImg);
+      net_.setInput(pre_hm, input::kPreHm);
+      net_.setInput(pre_hm_hp, input::kPreHmHp);
+    }
+    // By name: getUnconnectedOutLayersNames() is sorted, not in ONNX order.
+    net_.forward(outs, output_names_);
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error(onnx_path_ + ": forward failed: " + e.msg);
+  }
+  stats->forward_ms = msSince(start);
+
+  start = Clock::now();
+  const int cells = description_.outputSize();
+  Heads heads;
+  heads.height = heads.width = cells;
+  stats->nonfinite_count = 0;
+  for (size_t i = 0; i < output_names_.size(); ++i) {
+    const std::string& name = output_names_[i];
+    const int channels = description_.outputs[i].second;
+    const cv::Mat& m = outs.at(i);
+    if (m.total() != size_t(channels) * cells * cells || m.type() != CV_32F) {
+      throw std::runtime_error(onnx_path_ + ": output '" + name + "' came out as " + blobShape(m));
+    }
+    HeadTensor& t = heads.add(name, channels);
+    if (m.isContinuous()) {
+      std::copy(m.ptr<float>(), m.ptr<float>() + t.data.size(), t.data.begin());
+    } else {
+      cv::Mat(m.clone()).reshape(1, 1).copyTo(cv::Mat(1, int(t.data.size()), CV_32F, t.data.data()));
+    }
+    if (isHeatmap(name) && !description_.heatmaps_activated) {
+      // Logits: a non-finite one means "no object" (sigmoid of -100 is 0 in float).
+      stats->nonfinite_count += scrubNonFinite(&t, -100.0f);
+      sigmoidInPlace(&t);
+    } else {
+      stats->nonfinite_count += scrubNonFinite(&t, 0.0f);
+    }
+  }
+  stats->copy_ms = msSince(start);
+  return heads;
+}
+
+}  // namespace centerpose_track

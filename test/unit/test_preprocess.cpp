@@ -1,0 +1,155 @@
+// Tests of the network input preparation (SPEC section 1): letterbox placement,
+// normalisation, channel order, border value, buffer reuse, encodings.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "centerpose_track/core/model_description.h"
+#include "centerpose_track/core/preprocess.h"
+
+namespace centerpose_track {
+namespace {
+
+const std::array<double, 3> kMean{{0.408, 0.447, 0.470}};
+const std::array<double, 3> kStd{{0.289, 0.274, 0.278}};
+
+float blobAt(const cv::Mat& blob, int c, int y, int x) {
+  const int s = blob.size[2];
+  return blob.ptr<float>()[(size_t(c) * s + y) * s + x];
+}
+
+double normalised(int value, int c) { return (value / 255.0 - kMean[c]) / kStd[c]; }
+
+// 640x480 -> S: scale S / 640, centre (320, 240) -> (S/2, S/2), so image
+// (x, y) -> (S/640 x, S/640 y + S/2 - 240 S/640). Pixel (100, 200) samples exactly.
+void expectPixelLandsAt(int input_size, int expected_x, int expected_y) {
+  cv::Mat image(480, 640, CV_8UC3, cv::Scalar(0, 0, 0));
+  image.at<cv::Vec3b>(200, 100) = cv::Vec3b(200, 100, 50);  // B, G, R
+  Preprocessor pre(input_size, 4, kMean, kStd);
+  const cv::Mat& blob = pre.run(image);
+  ASSERT_EQ(blob.dims, 4);
+  EXPECT_EQ(blob.size[0], 1);
+  EXPECT_EQ(blob.size[1], 3);
+  EXPECT_EQ(blob.size[2], input_size);
+  EXPECT_EQ(blob.size[3], input_size);
+  EXPECT_EQ(blob.type(), CV_32F);
+  const int values[3] = {200, 100, 50};
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_NEAR(blobAt(blob, c, expected_y, expected_x), normalised(values[c], c), 1e-5) << "channel " << c;
+    // Its neighbours interpolate between black pixels only.
+    EXPECT_NEAR(blobAt(blob, c, expected_y, expected_x + 1), normalised(0, c), 1e-5);
+    EXPECT_NEAR(blobAt(blob, c, expected_y - 1, expected_x), normalised(0, c), 1e-5);
+  }
+  // The letterbox the decoder will use agrees with the hand computation.
+  const Eigen::Vector2d input_px = pre.letterbox().imageToInput(Eigen::Vector2d(100, 200));
+  EXPECT_NEAR(input_px.x(), expected_x, 1e-9);
+  EXPECT_NEAR(input_px.y(), expected_y, 1e-9);
+}
+
+TEST(PreprocessTest, PixelLandsAtLetterboxedPlaceWithNormalisedValueAt256) { expectPixelLandsAt(256, 40, 112); }
+
+TEST(PreprocessTest, PixelLandsAtLetterboxedPlaceWithNormalisedValueAt512) { expectPixelLandsAt(512, 80, 224); }
+
+TEST(PreprocessTest, BorderIsNormalisedBlack) {
+  // A white 640x480 frame at 256: rows 0..31 and 224..255 are border.
+  cv::Mat image(480, 640, CV_8UC3, cv::Scalar(255, 255, 255));
+  Preprocessor pre(256, 4, kMean, kStd);
+  const cv::Mat& blob = pre.run(image);
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_NEAR(pre.borderValue(c), normalised(0, c), 1e-6);
+    for (int y : {0, 10, 31, 224, 255}) {
+      for (int x : {0, 128, 255}) EXPECT_NEAR(blobAt(blob, c, y, x), normalised(0, c), 1e-5) << y << "," << x;
+    }
+    EXPECT_NEAR(blobAt(blob, c, 128, 128), normalised(255, c), 1e-5);
+    EXPECT_NEAR(blobAt(blob, c, 33, 5), normalised(255, c), 1e-5);
+  }
+}
+
+TEST(PreprocessTest, MatchesLetterboxWarpToInputThenNormalise) {
+  cv::Mat image(300, 410, CV_8UC3);
+  cv::randu(image, cv::Scalar::all(0), cv::Scalar::all(256));
+  Preprocessor pre(128, 4, kMean, kStd);
+  const cv::Mat& blob = pre.run(image);
+  const cv::Mat warped = Letterbox(410, 300, 128, 4).warpToInput(image);
+  double max_error = 0.0;
+  for (int y = 0; y < 128; ++y) {
+    for (int x = 0; x < 128; ++x) {
+      const cv::Vec3b p = warped.at<cv::Vec3b>(y, x);
+      for (int c = 0; c < 3; ++c) max_error = std::max(max_error, std::abs(blobAt(blob, c, y, x) - normalised(p[c], c)));
+    }
+  }
+  EXPECT_LT(max_error, 1e-5);
+}
+
+TEST(PreprocessTest, RgbModelTakesRedAsChannelZero) {
+  cv::Mat image(64, 64, CV_8UC3, cv::Scalar(10, 120, 240));  // B, G, R
+  Preprocessor pre(64, 4, kMean, kStd, /*rgb=*/true);
+  const cv::Mat& blob = pre.run(image);
+  EXPECT_NEAR(blobAt(blob, 0, 30, 30), normalised(240, 0), 1e-5);  // mean[0] applies to blob channel 0
+  EXPECT_NEAR(blobAt(blob, 1, 30, 30), normalised(120, 1), 1e-5);
+  EXPECT_NEAR(blobAt(blob, 2, 30, 30), normalised(10, 2), 1e-5);
+}
+
+TEST(PreprocessTest, ReusesBuffersAndReflectsEachNewFrame) {
+  Preprocessor pre(64, 4, kMean, kStd);
+  const float* first = pre.run(cv::Mat(48, 64, CV_8UC3, cv::Scalar(0, 0, 0))).ptr<float>();
+  const cv::Mat& blob = pre.run(cv::Mat(48, 64, CV_8UC3, cv::Scalar(255, 255, 255)));
+  EXPECT_EQ(blob.ptr<float>(), first);
+  EXPECT_NEAR(blobAt(blob, 1, 32, 32), normalised(255, 1), 1e-5);
+  // Another frame size changes the letterbox, not the blob.
+  pre.run(cv::Mat(100, 50, CV_8UC3, cv::Scalar(255, 255, 255)));
+  EXPECT_EQ(pre.letterbox().imageWidth(), 50);
+  EXPECT_EQ(pre.blob().ptr<float>(), first);
+  EXPECT_NEAR(blobAt(pre.blob(), 1, 32, 5), normalised(0, 1), 1e-5);  // now the border is left / right
+}
+
+TEST(PreprocessTest, UsesTheModelDescriptionsNormalisation) {
+  ModelDescription d;
+  d.input_size = 32;
+  d.output_stride = 4;
+  d.mean = {{0.5, 0.5, 0.5}};
+  d.std = {{0.25, 0.5, 1.0}};
+  Preprocessor pre(d);
+  const cv::Mat& blob = pre.run(cv::Mat(32, 32, CV_8UC3, cv::Scalar(255, 255, 255)));
+  EXPECT_NEAR(blobAt(blob, 0, 16, 16), 2.0, 1e-5);
+  EXPECT_NEAR(blobAt(blob, 1, 16, 16), 1.0, 1e-5);
+  EXPECT_NEAR(blobAt(blob, 2, 16, 16), 0.5, 1e-5);
+}
+
+TEST(PreprocessTest, RejectsImagesThatAreNotBgr8) {
+  Preprocessor pre(64, 4, kMean, kStd);
+  EXPECT_THROW(pre.run(cv::Mat(10, 10, CV_8UC1, cv::Scalar(0))), std::invalid_argument);
+  EXPECT_THROW(pre.run(cv::Mat()), std::invalid_argument);
+  EXPECT_THROW(pre.run(cv::Mat(10, 10, CV_32FC3, cv::Scalar(0))), std::invalid_argument);
+}
+
+TEST(ConvertToBgr8Test, SwapsRgbAndReplicatesMono) {
+  cv::Mat bgr;
+  std::string error;
+  ASSERT_TRUE(convertToBgr8(cv::Mat(4, 4, CV_8UC3, cv::Scalar(1, 2, 3)), "rgb8", &bgr, &error)) << error;
+  EXPECT_EQ(bgr.at<cv::Vec3b>(0, 0), cv::Vec3b(3, 2, 1));
+  ASSERT_TRUE(convertToBgr8(cv::Mat(4, 4, CV_8UC1, cv::Scalar(77)), "mono8", &bgr, &error)) << error;
+  EXPECT_EQ(bgr.type(), CV_8UC3);
+  EXPECT_EQ(bgr.at<cv::Vec3b>(3, 3), cv::Vec3b(77, 77, 77));
+  ASSERT_TRUE(convertToBgr8(cv::Mat(4, 4, CV_8UC4, cv::Scalar(1, 2, 3, 4)), "rgba8", &bgr, &error)) << error;
+  EXPECT_EQ(bgr.at<cv::Vec3b>(1, 1), cv::Vec3b(3, 2, 1));
+}
+
+TEST(ConvertToBgr8Test, Bgr8SharesTheData) {
+  cv::Mat image(4, 4, CV_8UC3, cv::Scalar(1, 2, 3)), bgr;
+  ASSERT_TRUE(convertToBgr8(image, "bgr8", &bgr, nullptr));
+  EXPECT_EQ(bgr.data, image.data);
+}
+
+TEST(ConvertToBgr8Test, RejectsUnknownEncodingsAndMismatchedTypes) {
+  cv::Mat bgr;
+  std::string error;
+  EXPECT_FALSE(convertToBgr8(cv::Mat(4, 4, CV_16UC1), "mono16", &bgr, &error));
+  EXPECT_NE(error.find("mono16"), std::string::npos) << error;
+  EXPECT_FALSE(convertToBgr8(cv::Mat(4, 4, CV_8UC1), "rgb8", &bgr, &error));
+  EXPECT_NE(error.find("rgb8"), std::string::npos) << error;
+  EXPECT_NE(error.find("CV_8UC3"), std::string::npos) << error;
+}
+
+}  // namespace
+}  // namespace centerpose_track
