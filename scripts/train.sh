@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Trains the CenterPoseTrack network from scratch on this CPU and exports it to
+# models/ (training/README.md). Renders the synthetic data first if --data is
+# missing; rerun the same command to resume after a kill. Extra arguments go to
+# centerpose_track_training.train (e.g. --steps 2000 --batch-size 8 --threads 2).
+set -euo pipefail
+REPO=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+export PYTHONPATH="$REPO/training${PYTHONPATH:+:$PYTHONPATH}"
+export PYENV_VERSION=system
+cd "$REPO"
+exec /usr/bin/python3 -m centerpose_track_training.train "$@"

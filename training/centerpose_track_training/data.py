@@ -1,0 +1,165 @@
+"""Training samples from annotated sequences (docs/sequence_format.md): frame t
+and a previous frame k with |k - t| < 3 (SPEC section 6), the letterbox of
+SPEC section 1 with geometry-preserving augmentation, targets and noisy priors."""
+import json
+import math
+import os
+
+import cv2
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+from .prior_noise import PriorNoiseParams, noisy_prior_heatmaps
+from .targets import apply_affine, encode_targets, letterbox_affine
+
+MEAN_BGR = np.array([0.408, 0.447, 0.470], np.float32)
+STD_BGR = np.array([0.289, 0.274, 0.278], np.float32)
+# Horizontal flip: corner (sx, sy, sz) -> (-sx, sy, sz), i.e. 1<->5, 2<->6, 3<->7, 4<->8.
+FLIP_KEYPOINTS = np.array([0, 5, 6, 7, 8, 1, 2, 3, 4])
+
+
+def load_sequence(folder):
+    """annotation.json as a dict, plus "folder", "image_width", "image_height" and
+    "dimensions" (object id -> [w, h, d] metres)."""
+    with open(os.path.join(folder, "annotation.json")) as f:
+        seq = json.load(f)
+    seq["folder"] = folder
+    seq["dimensions"] = {int(o["id"]): o["dimensions_m"] for o in seq.get("objects", [])}
+    return seq
+
+
+def list_sequences(root):
+    """Sequence folders directly below root (sorted), or root itself if it is one."""
+    if os.path.isfile(os.path.join(root, "annotation.json")):
+        return [root]
+    if not os.path.isdir(root):
+        return []
+    return sorted(os.path.join(root, d) for d in os.listdir(root)
+                  if os.path.isfile(os.path.join(root, d, "annotation.json")))
+
+
+def frame_objects(seq, index, categories=None):
+    """Per-object dicts of one frame for targets.encode_targets."""
+    frame = seq["frames"][index]
+    objs = []
+    for o in frame.get("objects", []):
+        oid = int(o["id"])
+        cat = seq.get("category", "")
+        objs.append(dict(id=oid, keypoints_px=np.asarray(o["keypoints_px"], np.float64),
+                         visible_fraction=float(o.get("visible_fraction", 1.0)),
+                         dimensions_m=seq["dimensions"].get(oid, [1.0, 1.0, 1.0]),
+                         category_index=(categories.index(cat) if categories and cat in categories else 0)))
+    return objs
+
+
+def normalise(image_bgr_u8):
+    """SPEC section 1: /255, minus mean, divided by std; HWC BGR -> CHW float32."""
+    x = (image_bgr_u8.astype(np.float32) / 255.0 - MEAN_BGR) / STD_BGR
+    return np.ascontiguousarray(x.transpose(2, 0, 1))
+
+
+def warp(image, affine, input_size):
+    return cv2.warpAffine(image, affine, (input_size, input_size), flags=cv2.INTER_LINEAR,
+                          borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0))
+
+
+def augmentation_affine(rng, input_size, scale_range, shift_frac, flip):
+    """3x3 map input -> input: zoom about the centre, shift, optional x-mirror."""
+    s = rng.uniform(1.0 - scale_range, 1.0 + scale_range)
+    dx, dy = rng.uniform(-shift_frac, shift_frac, 2) * input_size
+    c = 0.5 * (input_size - 1)  # pixel-centre convention of cv2.warpAffine
+    a = np.array([[s, 0, c - s * c + dx], [0, s, c - s * c + dy], [0, 0, 1]], np.float64)
+    if flip:
+        a = np.array([[-1, 0, input_size - 1], [0, 1, 0], [0, 0, 1]], np.float64) @ a
+    return a
+
+
+def colour_jitter(rng, images, strength):
+    """Same brightness / contrast / per-channel gain on both frames (keeps them alike)."""
+    if strength <= 0:
+        return images
+    b = rng.uniform(-strength, strength) * 255.0
+    c = 1.0 + rng.uniform(-strength, strength)
+    gain = 1.0 + rng.uniform(-strength / 2, strength / 2, 3)
+    out = []
+    for im in images:
+        x = im.astype(np.float32)
+        mean = x.mean()
+        x = ((x - mean) * c + mean + b) * gain
+        out.append(np.clip(x, 0, 255).astype(np.uint8))
+    return out
+
+
+class SequenceDataset(Dataset):
+    """Samples (image, pre_img, pre_hm, pre_hm_hp, targets) from sequence folders."""
+
+    def __init__(self, roots, input_size=256, augment=True, max_frame_gap=3, prior=PriorNoiseParams(),
+                 scale_range=0.15, shift_frac=0.1, flip_prob=0.5, colour=0.2, empty_prior_prob=0.05, seed=0):
+        roots = [roots] if isinstance(roots, str) else list(roots)
+        self.sequences = [load_sequence(f) for r in roots for f in list_sequences(r)]
+        if not self.sequences:
+            raise FileNotFoundError(f"no sequence folders (annotation.json) under {roots}")
+        self.index = [(si, t) for si, s in enumerate(self.sequences) for t in range(len(s["frames"]))]
+        self.input_size, self.augment, self.max_frame_gap, self.prior = input_size, augment, max_frame_gap, prior
+        self.scale_range, self.shift_frac, self.flip_prob, self.colour = scale_range, shift_frac, flip_prob, colour
+        self.empty_prior_prob = empty_prior_prob
+        self.seed = seed
+        self.epoch = 0
+        self.categories = sorted({s.get("category", "") for s in self.sequences})
+
+    def __len__(self):
+        return len(self.index)
+
+    def _image(self, seq, t):
+        path = os.path.join(seq["folder"], seq["frames"][t]["image"])
+        image = cv2.imread(path, cv2.IMREAD_COLOR)
+        if image is None:
+            raise IOError(f"cannot read {path}")
+        return image
+
+    def sample(self, i, rng):
+        si, t = self.index[i]
+        seq = self.sequences[si]
+        n = len(seq["frames"])
+        # 1. Previous frame k with |k - t| < max_frame_gap (k may equal t or be later).
+        g = self.max_frame_gap - 1
+        k = int(rng.integers(max(0, t - g), min(n - 1, t + g) + 1))
+        image, pre = self._image(seq, t), self._image(seq, k)
+        h, w = image.shape[:2]
+        s = self.input_size
+        # 2. One affine for both frames and all keypoints: letterbox, then augmentation.
+        affine = letterbox_affine(w, h, s)
+        flip = False
+        if self.augment:
+            flip = rng.random() < self.flip_prob
+            a = augmentation_affine(rng, s, self.scale_range, self.shift_frac, flip)
+            affine = (a @ np.vstack([affine, [0, 0, 1]]))[:2]
+            image, pre = colour_jitter(rng, [image, pre], self.colour)
+        objs, prev_objs = frame_objects(seq, t, self.categories), frame_objects(seq, k, self.categories)
+        if flip:
+            # A mirror image of the scene is the scene with x -> -x; the object
+            # frame R' = M R M (M = diag(-1, 1, 1)) is again a rotation, and its
+            # corner (sx, sy, sz) is the old (-sx, sy, sz): permute 1<->5 ... 4<->8.
+            for o in objs + prev_objs:
+                o["keypoints_px"] = o["keypoints_px"][FLIP_KEYPOINTS]
+        # 3. Targets (docs/head_targets.md) at stride 4.
+        targets = encode_targets(objs, prev_objs, affine, s, num_categories=len(self.categories))
+        # 4. Prior heatmaps from the previous frame's ground truth with simulated errors.
+        if rng.random() < self.empty_prior_prob:
+            pre_hm = np.zeros((1, s, s), np.float32)
+            pre_hm_hp = np.zeros((8, s, s), np.float32)
+        else:
+            prev_input = [dict(keypoints=apply_affine(affine, o["keypoints_px"]),
+                               visible_fraction=o["visible_fraction"]) for o in prev_objs]
+            pre_hm, pre_hm_hp = noisy_prior_heatmaps(prev_input, s, rng, self.prior)
+        sample = dict(image=normalise(warp(image, affine, s)), pre_img=normalise(warp(pre, affine, s)),
+                      pre_hm=pre_hm, pre_hm_hp=pre_hm_hp, frame_index=np.int64(t), previous_index=np.int64(k),
+                      flipped=np.int64(flip))
+        sample.update(targets)
+        return sample
+
+    def __getitem__(self, i):
+        # Seed per (seed, epoch, item): reproducible and distinct across workers.
+        rng = np.random.default_rng([self.seed, self.epoch, i])
+        return {k: torch.as_tensor(v) for k, v in self.sample(i, rng).items()}

@@ -1,0 +1,160 @@
+"""ONNX export of the CenterPoseTrack network for OpenCV DNN 4.6 (SPEC section 1)
+plus the model description file (models/<name>.yaml, read by cv::FileStorage)
+and a torch vs cv2.dnn parity check on one random input."""
+import argparse
+import os
+
+import numpy as np
+import torch
+
+from . import model as M
+
+DEFAULT_OPSET = 11  # no Clip / TopK in the graph, so 11 is safe for OpenCV DNN 4.6
+MEAN_BGR = (0.408, 0.447, 0.470)
+STD_BGR = (0.289, 0.274, 0.278)
+UNCERTAINTY_LAMBDA = 0.25
+
+
+def strip_identity(onnx_path):
+    """Removes Identity nodes (torch 1.13 emits them for shared constants and
+    OpenCV DNN 4.6 rejects some of them) by rewiring their consumers."""
+    import onnx
+    graph_model = onnx.load(onnx_path)
+    graph = graph_model.graph
+    outputs = {o.name for o in graph.output}
+    rename = {}
+    keep = []
+    for node in graph.node:
+        if node.op_type == "Identity" and node.output[0] not in outputs:
+            rename[node.output[0]] = node.input[0]
+        else:
+            keep.append(node)
+    removed = len(graph.node) - len(keep)
+
+    def resolve(name):
+        while name in rename:
+            name = rename[name]
+        return name
+
+    for node in keep:
+        for i, name in enumerate(node.input):
+            node.input[i] = resolve(name)
+    # An Identity that feeds a graph output: replace the output's producer name.
+    for node in keep:
+        if node.op_type == "Identity":
+            node.input[0] = resolve(node.input[0])
+    del graph.node[:]
+    graph.node.extend(keep)
+    onnx.checker.check_model(graph_model)
+    onnx.save(graph_model, onnx_path)
+    return removed
+
+
+def export_onnx(net, onnx_path, input_size, opset=DEFAULT_OPSET):
+    """Writes the graph with inputs model.INPUT_NAMES and outputs named after the heads."""
+    wrapper = M.ExportWrapper(net).eval()
+    inputs = M.example_inputs(input_size)
+    os.makedirs(os.path.dirname(os.path.abspath(onnx_path)), exist_ok=True)
+    with torch.no_grad():
+        torch.onnx.export(wrapper, inputs, onnx_path, input_names=list(M.INPUT_NAMES),
+                          output_names=wrapper.names, opset_version=opset, do_constant_folding=True)
+    strip_identity(onnx_path)
+    return onnx_path
+
+
+def cv2_forward(onnx_path, inputs, output_names, threads=2):
+    """Runs the ONNX file in cv2.dnn; inputs: dict name -> NCHW float32 array."""
+    import cv2
+    cv2.setNumThreads(threads)
+    net = cv2.dnn.readNetFromONNX(onnx_path)
+    net.setPreferableBackend(cv2.dnn.DNN_BACKEND_OPENCV)
+    net.setPreferableTarget(cv2.dnn.DNN_TARGET_CPU)
+    for name, value in inputs.items():
+        net.setInput(value, name)
+    outs = net.forward(list(output_names))  # by name: the unconnected list is sorted
+    return dict(zip(output_names, outs)), net
+
+
+def parity_check(net, onnx_path, input_size, seed=0, threads=2):
+    """Max abs difference of every head between torch and cv2.dnn on one random input."""
+    wrapper = M.ExportWrapper(net).eval()
+    g = torch.Generator().manual_seed(seed)
+    inputs = M.example_inputs(input_size, generator=g)
+    with torch.no_grad():
+        ref = dict(zip(wrapper.names, wrapper(*inputs)))
+    feeds = {n: t.numpy().astype(np.float32) for n, t in zip(M.INPUT_NAMES, inputs)}
+    got, _ = cv2_forward(onnx_path, feeds, wrapper.names, threads)
+    return {n: float(np.abs(got[n] - ref[n].numpy()).max()) for n in wrapper.names}
+
+
+def description_yaml(name, category, input_size, onnx_file, head_channels, preset=""):
+    """The model description for the C++ OnnxNetwork loader (format in training/README.md)."""
+    def seq(values):
+        return "[ " + ", ".join(repr(float(v)) for v in values) + " ]"
+    lines = [
+        "%YAML:1.0", "---",
+        f'name: "{name}"',
+        f'category: "{category}"',
+        f'onnx: "{onnx_file}"',
+        f'backbone: "{preset}"',
+        f"input_size: {int(input_size)}",
+        f"output_size: {int(input_size) // M.OUTPUT_STRIDE}",
+        f"output_stride: {M.OUTPUT_STRIDE}",
+        'channel_order: "BGR"',
+        "pixel_scale: 0.00392156862745098",
+        f"mean: {seq(MEAN_BGR)}",
+        f"std: {seq(STD_BGR)}",
+        "inputs:",
+    ]
+    for n in M.INPUT_NAMES:
+        lines.append(f'   - {{ name: "{n}", channels: {M.INPUT_CHANNELS[n]} }}')
+    lines.append("outputs:")
+    for n, c in head_channels.items():
+        lines.append(f'   - {{ name: "{n}", channels: {int(c)} }}')
+    lines += ["heatmaps_activated: 1", f"uncertainty_lambda: {UNCERTAINTY_LAMBDA}", "tracking: 1", ""]
+    return "\n".join(lines)
+
+
+def export_model(net, out_dir, name, category, input_size, opset=DEFAULT_OPSET, check=True, threads=2):
+    """Writes <out_dir>/<name>.onnx and <out_dir>/<name>.yaml; returns the parity dict (or None)."""
+    net = net.eval()
+    onnx_path = os.path.join(out_dir, name + ".onnx")
+    export_onnx(net, onnx_path, input_size, opset)
+    with open(os.path.join(out_dir, name + ".yaml"), "w") as f:
+        f.write(description_yaml(name, category, input_size, name + ".onnx", net.head_channels,
+                                 net.preset if isinstance(net.preset, str) else "custom"))
+    if not check:
+        return None
+    diffs = parity_check(net, onnx_path, input_size, threads=threads)
+    worst = max(diffs.values())
+    print(f"parity torch vs cv2.dnn: max abs diff {worst:.3g} "
+          + " ".join(f"{k}={v:.2g}" for k, v in diffs.items()))
+    return diffs
+
+
+def load_checkpoint_net(path):
+    ckpt = torch.load(path, map_location="cpu")
+    args = ckpt["args"]
+    net = M.CenterPoseTrackNet(args["backbone"])
+    net.load_state_dict(ckpt["model"])
+    return net.eval(), args
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description="Export a CenterPoseTrack checkpoint to ONNX + description YAML.")
+    p.add_argument("--checkpoint", required=True)
+    p.add_argument("--out-dir", default="models")
+    p.add_argument("--name", default=None, help="file stem (default: from the checkpoint)")
+    p.add_argument("--opset", type=int, default=DEFAULT_OPSET)
+    p.add_argument("--threads", type=int, default=2)
+    a = p.parse_args(argv)
+    net, args = load_checkpoint_net(a.checkpoint)
+    name = a.name or args.get("name", "centerpose_track")
+    diffs = export_model(net, a.out_dir, name, args.get("category", "box"), args["input_size"], a.opset,
+                         threads=a.threads)
+    if max(diffs.values()) > 1e-4:
+        raise SystemExit("parity check failed (> 1e-4)")
+
+
+if __name__ == "__main__":
+    main()

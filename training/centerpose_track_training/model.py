@@ -1,0 +1,166 @@
+"""CenterPoseTrack network without deformable convolution (SPEC section 1,
+paper Fig. 2): four input stems summed, a small ResNet-style encoder, an
+upsampling decoder to stride 4 and eleven 3x3-conv + ReLU + 1x1-conv heads."""
+import math
+
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+# Head name -> channels for one category, in the order of SPEC section 1.
+HEADS = {
+    "hm": 1, "wh": 2, "hps": 16, "reg": 2, "hm_hp": 8, "hp_offset": 2, "scale": 3,
+    "tracking": 2, "tracking_hp": 16, "hps_uncertainty": 16, "scale_uncertainty": 3,
+}
+HEATMAP_HEADS = ("hm", "hm_hp")
+INPUT_NAMES = ("image", "pre_img", "pre_hm", "pre_hm_hp")
+INPUT_CHANNELS = {"image": 3, "pre_img": 3, "pre_hm": 1, "pre_hm_hp": 8}
+OUTPUT_STRIDE = 4
+HEATMAP_PRIOR_BIAS = -2.19  # sigmoid(-2.19) ~ 0.1 (SPEC section 6)
+
+# Backbone presets: stem width, widths of the four stride-2 stages, blocks per
+# stage, decoder width, head width. "small" is the shipped choice (README).
+PRESETS = {
+    "tiny": dict(stem=16, widths=(24, 48, 96, 160), blocks=(1, 1, 1, 1), decoder=32, head=16),
+    "small": dict(stem=24, widths=(32, 64, 128, 192), blocks=(1, 1, 2, 1), decoder=48, head=24),
+    "base": dict(stem=32, widths=(64, 128, 256, 512), blocks=(2, 2, 2, 2), decoder=64, head=64),
+}
+
+
+def conv_bn_relu(cin, cout, k=3, stride=1):
+    return nn.Sequential(nn.Conv2d(cin, cout, k, stride, k // 2, bias=False),
+                         nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
+
+
+class BasicBlock(nn.Module):
+    """ResNet basic block (two 3x3 convs with a residual)."""
+
+    def __init__(self, cin, cout, stride):
+        super().__init__()
+        self.conv1 = nn.Conv2d(cin, cout, 3, stride, 1, bias=False)
+        self.bn1 = nn.BatchNorm2d(cout)
+        self.conv2 = nn.Conv2d(cout, cout, 3, 1, 1, bias=False)
+        self.bn2 = nn.BatchNorm2d(cout)
+        self.down = None
+        if stride != 1 or cin != cout:
+            self.down = nn.Sequential(nn.Conv2d(cin, cout, 1, stride, bias=False), nn.BatchNorm2d(cout))
+
+    def forward(self, x):
+        y = F.relu(self.bn1(self.conv1(x)))
+        y = self.bn2(self.conv2(y))
+        return F.relu(y + (x if self.down is None else self.down(x)))
+
+
+class Head(nn.Module):
+    """3x3 conv + ReLU + 1x1 conv (SPEC section 6)."""
+
+    def __init__(self, cin, mid, cout, bias_init=0.0):
+        super().__init__()
+        self.conv = nn.Conv2d(cin, mid, 3, 1, 1)
+        self.out = nn.Conv2d(mid, cout, 1)
+        nn.init.constant_(self.out.bias, bias_init)
+        if bias_init == 0.0:
+            nn.init.normal_(self.out.weight, std=0.001)  # small start for regressions
+
+    def forward(self, x):
+        return self.out(F.relu(self.conv(x)))
+
+
+class CenterPoseTrackNet(nn.Module):
+    """forward(image, pre_img, pre_hm, pre_hm_hp) -> dict of raw head maps
+    (hm / hm_hp are logits here; ExportWrapper applies the sigmoid)."""
+
+    def __init__(self, preset="small", num_categories=1):
+        super().__init__()
+        cfg = PRESETS[preset] if isinstance(preset, str) else dict(preset)
+        self.preset = preset
+        self.config = cfg
+        stem = cfg["stem"]
+        # 1. One stem per input, summed at stride 2 (paper Fig. 2, CenterTrack style).
+        self.stems = nn.ModuleDict({name: conv_bn_relu(c, stem, 3, 2) for name, c in INPUT_CHANNELS.items()})
+        # 2. Encoder: four stride-2 stages (stride 4, 8, 16, 32).
+        stages, cin = [], stem
+        for width, n in zip(cfg["widths"], cfg["blocks"]):
+            blocks = [BasicBlock(cin, width, 2)] + [BasicBlock(width, width, 1) for _ in range(n - 1)]
+            stages.append(nn.Sequential(*blocks))
+            cin = width
+        self.stages = nn.ModuleList(stages)
+        # 3. Decoder: nearest x2 upsampling + lateral 1x1 of the skip + 3x3 conv,
+        # from stride 32 back to stride 4.
+        d = cfg["decoder"]
+        self.top = conv_bn_relu(cfg["widths"][3], d, 1)
+        self.laterals = nn.ModuleList([conv_bn_relu(w, d, 1) for w in cfg["widths"][:3]])
+        self.smooth = nn.ModuleList([conv_bn_relu(d, d, 3) for _ in range(3)])
+        # 4. Heads.
+        heads = dict(HEADS)
+        heads["hm"] = num_categories
+        self.head_channels = heads
+        self.heads = nn.ModuleDict({
+            name: Head(d, cfg["head"], c, HEATMAP_PRIOR_BIAS if name in HEATMAP_HEADS else 0.0)
+            for name, c in heads.items()})
+
+    def forward(self, image, pre_img, pre_hm, pre_hm_hp):
+        x = (self.stems["image"](image) + self.stems["pre_img"](pre_img)
+             + self.stems["pre_hm"](pre_hm) + self.stems["pre_hm_hp"](pre_hm_hp))
+        skips = []
+        for stage in self.stages:
+            x = stage(x)
+            skips.append(x)
+        y = self.top(skips[3])
+        for i in (2, 1, 0):  # strides 16, 8, 4
+            y = F.interpolate(y, scale_factor=2.0, mode="nearest")
+            y = self.smooth[i](y + self.laterals[i](skips[i]))
+        return {name: head(y) for name, head in self.heads.items()}
+
+
+class ExportWrapper(nn.Module):
+    """The exported graph: sigmoid on hm / hm_hp (the C++ Heads convention), the
+    outputs as a tuple in HEADS order."""
+
+    def __init__(self, net):
+        super().__init__()
+        self.net = net
+        self.names = list(net.head_channels.keys())
+
+    def forward(self, image, pre_img, pre_hm, pre_hm_hp):
+        out = self.net(image, pre_img, pre_hm, pre_hm_hp)
+        return tuple(torch.sigmoid(out[n]) if n in HEATMAP_HEADS else out[n] for n in self.names)
+
+
+def count_parameters(model):
+    return sum(p.numel() for p in model.parameters())
+
+
+def count_macs(model, input_size):
+    """Multiply-accumulates of one forward pass at input_size x input_size,
+    counted by hooks on every Conv2d / ConvTranspose2d (BN, ReLU, adds ignored)."""
+    total = [0]
+
+    def conv_hook(module, inputs, output):
+        kernel = module.kernel_size[0] * module.kernel_size[1] * module.in_channels // module.groups
+        if isinstance(module, nn.ConvTranspose2d):  # each input value hits k*k*cout/groups outputs
+            total[0] += inputs[0].numel() * module.kernel_size[0] * module.kernel_size[1] * module.out_channels // module.groups
+        else:
+            total[0] += output.numel() * kernel
+
+    handles = [m.register_forward_hook(conv_hook) for m in model.modules()
+               if isinstance(m, (nn.Conv2d, nn.ConvTranspose2d))]
+    was_training = model.training
+    model.eval()
+    with torch.no_grad():
+        model(*example_inputs(input_size))
+    model.train(was_training)
+    for h in handles:
+        h.remove()
+    return total[0]
+
+
+def example_inputs(input_size, batch=1, generator=None):
+    """Random inputs with the network's shapes (image-like values ~N(0,1), priors in 0..1)."""
+    s = input_size
+    return (torch.randn(batch, 3, s, s, generator=generator), torch.randn(batch, 3, s, s, generator=generator),
+            torch.rand(batch, 1, s, s, generator=generator), torch.rand(batch, 8, s, s, generator=generator))
+
+
+def output_size(input_size):
+    return int(math.floor(input_size / OUTPUT_STRIDE))

@@ -1,0 +1,219 @@
+"""One-command training of the CenterPoseTrack network from scratch (SPEC section 6):
+renders synthetic sequences if the data folder is missing, trains with Adam and
+gradient-norm clipping, checkpoints / resumes, plots the losses, exports ONNX."""
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import torch
+from torch.utils.data import DataLoader
+
+from . import export as E
+from . import losses as L
+from . import model as M
+from .data import SequenceDataset, list_sequences
+
+REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--data", default=os.path.join(REPO, "data", "train"), help="folder of sequence folders")
+    p.add_argument("--out", default=None, help="run folder (default: training/runs/<name>)")
+    p.add_argument("--name", default="centerpose_track_box_small256", help="run and model name")
+    p.add_argument("--category", default="box")
+    p.add_argument("--backbone", default="small", choices=sorted(M.PRESETS))
+    p.add_argument("--input-size", type=int, default=256)
+    p.add_argument("--steps", type=int, default=6000)
+    p.add_argument("--batch-size", type=int, default=12)
+    p.add_argument("--lr", type=float, default=5e-4, help="Adam learning rate after warm-up")
+    p.add_argument("--warmup", type=int, default=200, help="linear warm-up steps")
+    p.add_argument("--lr-drops", type=float, nargs="*", default=[0.6, 0.85],
+                   help="fractions of --steps where the rate drops 10x")
+    p.add_argument("--clip-grad", type=float, default=100.0)
+    p.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
+    p.add_argument("--workers", type=int, default=1, help="data loader processes")
+    p.add_argument("--checkpoint-every", type=int, default=250)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-augment", action="store_true")
+    p.add_argument("--export-dir", default=os.path.join(REPO, "models"), help="where the ONNX + YAML go at the end")
+    p.add_argument("--no-export", action="store_true")
+    # Data generation (only when --data is missing or empty).
+    p.add_argument("--renderer", default=None, help="render_sequences binary (default: found in the catkin workspace)")
+    p.add_argument("--render-sequences", type=int, default=120)
+    p.add_argument("--render-frames", type=int, default=50)
+    p.add_argument("--render-width", type=int, default=320)
+    p.add_argument("--render-height", type=int, default=240)
+    p.add_argument("--render-objects", type=int, default=2)
+    p.add_argument("--render-seed", type=int, default=1)
+    return p.parse_args(argv)
+
+
+def find_renderer(explicit=None):
+    """render_sequences in the catkin workspace (CPT_WS or .ws), built if missing."""
+    if explicit:
+        return explicit
+    ws = os.environ.get("CPT_WS", os.path.join(REPO, ".ws"))
+    path = os.path.join(ws, "devel", "lib", "centerpose_track", "render_sequences")
+    if not os.path.isfile(path):
+        print(f"building render_sequences in {ws} ...", flush=True)
+        env = dict(os.environ, CPT_WS=ws)
+        subprocess.run(["bash", os.path.join(REPO, "scripts", "build.sh"), "render_sequences"], check=True, env=env)
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"render_sequences not found at {path}")
+    return path
+
+
+def ensure_data(a):
+    if list_sequences(a.data):
+        return
+    renderer = find_renderer(a.renderer)
+    tmp = a.data.rstrip("/") + ".partial"  # renamed when complete, so a kill cannot leave half a data set
+    cmd = [renderer, "--output", tmp, "--sequences", str(a.render_sequences), "--frames", str(a.render_frames),
+           "--width", str(a.render_width), "--height", str(a.render_height), "--seed", str(a.render_seed),
+           "--objects", str(a.render_objects)]
+    print("rendering training data: " + " ".join(cmd), flush=True)
+    subprocess.run(cmd, check=True)
+    if os.path.isdir(a.data):
+        os.rmdir(a.data)  # exists but holds no sequence
+    os.replace(tmp, a.data)
+
+
+def learning_rate(a, step):
+    lr = a.lr * min(1.0, (step + 1) / max(1, a.warmup))
+    for frac in a.lr_drops:
+        if step >= frac * a.steps:
+            lr *= 0.1
+    return lr
+
+
+def save_checkpoint(path, net, opt, step, a, history):
+    tmp = path + ".tmp"
+    torch.save(dict(model=net.state_dict(), optimizer=opt.state_dict(), step=step, args=vars(a),
+                    history=history), tmp)
+    os.replace(tmp, path)  # atomic: a kill during the save keeps the previous checkpoint
+
+
+def plot_losses(history, png_path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    if not history:
+        return
+    steps = np.array([h["step"] for h in history])
+    keys = ["total"] + [k for k in history[0]["terms"]]
+    fig, axes = plt.subplots(2, 5, figsize=(18, 7))
+    for ax, key in zip(axes.ravel(), keys):
+        y = np.array([h["total"] if key == "total" else h["terms"][key] for h in history])
+        ax.plot(steps, y, lw=0.5, alpha=0.4)
+        win = max(1, len(y) // 50)
+        if len(y) >= win:
+            ax.plot(steps[win - 1:], np.convolve(y, np.ones(win) / win, mode="valid"), lw=1.5)
+        ax.set_title(key)
+        ax.set_xlabel("step")
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=80)
+    plt.close(fig)
+
+
+def batches(loader, dataset, start_epoch):
+    epoch = start_epoch
+    while True:
+        dataset.epoch = epoch  # reseeds the augmentation / prior noise of this pass
+        for b in loader:
+            yield b
+        epoch += 1
+
+
+def train(a):
+    torch.set_num_threads(a.threads)
+    torch.manual_seed(a.seed)
+    out = a.out or os.path.join(REPO, "training", "runs", a.name)
+    os.makedirs(out, exist_ok=True)
+    ckpt_path = os.path.join(out, "last.pt")
+    ensure_data(a)
+    dataset = SequenceDataset(a.data, a.input_size, augment=not a.no_augment, seed=a.seed)
+    loader = DataLoader(dataset, batch_size=a.batch_size, shuffle=True, num_workers=a.workers, drop_last=True,
+                        generator=torch.Generator().manual_seed(a.seed))
+    if len(loader) == 0:
+        raise ValueError(f"{len(dataset)} samples: fewer than one batch of {a.batch_size}")
+    net = M.CenterPoseTrackNet(a.backbone, num_categories=len(dataset.categories))
+    opt = torch.optim.Adam(net.parameters(), lr=a.lr)
+    step, history = 0, []
+    if os.path.isfile(ckpt_path):
+        ckpt = torch.load(ckpt_path, map_location="cpu")
+        net.load_state_dict(ckpt["model"])
+        opt.load_state_dict(ckpt["optimizer"])
+        step, history = ckpt["step"], ckpt["history"]
+        print(f"resumed from {ckpt_path} at step {step}", flush=True)
+    print(f"{len(dataset)} samples in {len(dataset.sequences)} sequences, {M.count_parameters(net) / 1e6:.2f} M "
+          f"parameters, input {a.input_size}, batch {a.batch_size}, {a.steps} steps -> {out}", flush=True)
+
+    stop = {"signal": None}
+
+    def on_signal(signum, frame):
+        stop["signal"] = signum  # finish the step, then checkpoint and leave
+    old_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+
+    from tqdm import tqdm
+    net.train()
+    it = batches(loader, dataset, step // len(loader))
+    bar = tqdm(total=a.steps, initial=step, dynamic_ncols=True, mininterval=2.0)
+    try:
+        while step < a.steps and stop["signal"] is None:
+            try:
+                batch = next(it)
+            except Exception:
+                if stop["signal"] is not None:
+                    break  # the loader's workers saw the same signal
+                raise
+            for g in opt.param_groups:
+                g["lr"] = learning_rate(a, step)
+            outputs = net(batch["image"], batch["pre_img"], batch["pre_hm"], batch["pre_hm_hp"])
+            total, terms = L.centerpose_track_loss(outputs, batch)
+            opt.zero_grad()
+            total.backward()
+            grad_norm = torch.nn.utils.clip_grad_norm_(net.parameters(), a.clip_grad)
+            opt.step()
+            step += 1
+            history.append(dict(step=step, total=float(total.detach()), terms=terms, grad_norm=float(grad_norm),
+                                lr=opt.param_groups[0]["lr"], time=time.time()))
+            bar.update(1)
+            bar.set_postfix(loss=f"{history[-1]['total']:.3f}", hm=f"{terms['hm']:.3f}", hps=f"{terms['hps']:.3f}")
+            if step % a.checkpoint_every == 0:
+                save_checkpoint(ckpt_path, net, opt, step, a, history)
+                plot_losses(history, os.path.join(out, "losses.png"))
+    finally:
+        bar.close()
+        save_checkpoint(ckpt_path, net, opt, step, a, history)
+        plot_losses(history, os.path.join(out, "losses.png"))
+        with open(os.path.join(out, "history.json"), "w") as f:
+            json.dump(history, f)
+        for s, h in old_handlers.items():
+            signal.signal(s, h)
+    if stop["signal"] is not None:
+        print(f"stopped by signal {stop['signal']} at step {step}; checkpoint {ckpt_path} (rerun to resume)",
+              flush=True)
+        return 128 + stop["signal"], net
+    if not a.no_export:
+        diffs = E.export_model(net.eval(), a.export_dir, a.name, a.category, a.input_size, threads=a.threads)
+        if max(diffs.values()) > 1e-4:
+            print("WARNING: torch vs cv2.dnn parity above 1e-4", flush=True)
+            return 1, net
+        print(f"exported {os.path.join(a.export_dir, a.name)}.onnx / .yaml", flush=True)
+    return 0, net
+
+
+def main(argv=None):
+    rc, _ = train(parse_args(argv))
+    sys.exit(rc)
+
+
+if __name__ == "__main__":
+    main()

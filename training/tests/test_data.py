@@ -1,0 +1,83 @@
+"""Training samples: previous-frame gap, letterbox, and that the flip keeps the
+geometry right (mirrored image, mirrored corners with 1<->5 ... 4<->8)."""
+import os
+import sys
+import tempfile
+import unittest
+
+import cv2
+import numpy as np
+import torch
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+from centerpose_track_training import data as D  # noqa: E402
+from centerpose_track_training import synthetic as S  # noqa: E402
+
+torch.set_num_threads(1)
+
+
+def corners_cells(sample):
+    """Absolute corner cells (8 x 2) of the single object: centre cell + hps."""
+    cy, cx = np.argwhere(sample["reg_mask"][0].numpy() > 0)[0]
+    return sample["hps"][:, cy, cx].numpy().reshape(8, 2) + [cx, cy]
+
+
+class SequenceDatasetTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory()
+        S.write_dataset(cls.tmp.name, sequences=2, frames=7, width=160, height=120, seed=5)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_lists_all_frames(self):
+        ds = D.SequenceDataset(self.tmp.name, 64)
+        self.assertEqual(len(ds), 14)
+        self.assertEqual(ds.categories, ["box"])
+
+    def test_previous_frame_within_gap(self):
+        ds = D.SequenceDataset(self.tmp.name, 64)
+        gaps = set()
+        for epoch in range(6):
+            ds.epoch = epoch
+            for i in range(len(ds)):
+                rng = np.random.default_rng([epoch, i])
+                s = ds.sample(i, rng)
+                gaps.add(int(s["previous_index"]) - int(s["frame_index"]))
+        self.assertTrue(gaps <= {-2, -1, 0, 1, 2})
+        self.assertIn(0, gaps)
+        self.assertIn(-2, gaps)
+
+    def test_unaugmented_sample_is_the_letterbox(self):
+        ds = D.SequenceDataset(self.tmp.name, 64, augment=False)
+        s = ds[3]
+        seq = ds.sequences[0]
+        image = cv2.imread(os.path.join(seq["folder"], seq["frames"][3]["image"]))
+        # 160 x 120 into 64: scale 0.4, shift (0, 8).
+        expected = cv2.warpAffine(image, np.array([[0.4, 0, 0], [0, 0.4, 8]]), (64, 64))
+        np.testing.assert_allclose(s["image"].numpy(), D.normalise(expected), atol=1e-5)
+        self.assertEqual(float(s["image"][:, 0, 0].sub(torch.tensor(-D.MEAN_BGR / D.STD_BGR)).abs().max()), 0.0)
+        kp = np.array(seq["frames"][3]["objects"][0]["keypoints_px"])[1:]
+        np.testing.assert_allclose(corners_cells(s), (kp * 0.4 + [0, 8]) / 4, atol=1e-4)
+
+    def test_flip_mirrors_image_and_permutes_corners(self):
+        plain = D.SequenceDataset(self.tmp.name, 64, scale_range=0, shift_frac=0, flip_prob=0.0, colour=0)
+        flip = D.SequenceDataset(self.tmp.name, 64, scale_range=0, shift_frac=0, flip_prob=1.0, colour=0)
+        a, b = plain[2], flip[2]
+        self.assertEqual(int(b["flipped"]), 1)
+        np.testing.assert_allclose(b["image"].numpy(), a["image"].numpy()[:, :, ::-1], atol=1e-4)
+        qa, qb = corners_cells(a), corners_cells(b)
+        # x' = (S - 1) / 4 - x in cells; flipped corner j is the old corner FLIP[j].
+        perm = D.FLIP_KEYPOINTS[1:] - 1
+        np.testing.assert_allclose(qb[:, 0], 63 / 4 - qa[perm, 0], atol=1e-4)
+        np.testing.assert_allclose(qb[:, 1], qa[perm, 1], atol=1e-4)
+        # +x corners (5..8) stay on the +x side of the object after relabelling.
+        d = qb[4:].mean(axis=0) - qb[:4].mean(axis=0)
+        d0 = qa[4:].mean(axis=0) - qa[:4].mean(axis=0)
+        self.assertAlmostEqual(d[0], d0[0], places=3)
+
+
+if __name__ == "__main__":
+    unittest.main()

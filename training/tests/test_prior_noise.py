@@ -1,0 +1,81 @@
+"""Prior heatmap noise (SPEC section 6): empirical FN / FP rates, noise std, peak k."""
+import os
+import sys
+import unittest
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+from centerpose_track_training import prior_noise as P  # noqa: E402
+
+
+def square_object(x0, y0, size):
+    corners = [[x0 + sx * size, y0 + sy * size] for sx in (0, 1) for sy in (0, 1) for _ in (0, 1)]
+    kp = np.array([[x0 + size / 2, y0 + size / 2]] + corners, np.float64)
+    return dict(keypoints=kp, visible_fraction=1.0)
+
+
+class PriorNoiseTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rng = np.random.default_rng(1)
+        cls.box = 40.0
+        cls.obj = square_object(30.0, 50.0, cls.box)
+        cls.trials = 6000
+        cls.runs = [P.simulate_prior_points([cls.obj], 128, rng) for _ in range(cls.trials)]
+
+    def test_centre_false_negative_rate(self):
+        drawn = sum(any(p["kind"] == "centre" and not p["false_positive"] for p in r) for r in self.runs)
+        self.assertAlmostEqual(1 - drawn / self.trials, 0.2, delta=0.02)
+
+    def test_centre_false_positive_rate_and_peak(self):
+        fps = [p for r in self.runs for p in r if p["kind"] == "centre" and p["false_positive"]]
+        self.assertAlmostEqual(len(fps) / self.trials, 0.1, delta=0.015)
+        peaks = np.array([p["peak"] for p in fps])
+        self.assertLessEqual(peaks.max(), 0.4)
+        self.assertAlmostEqual(peaks.mean(), 0.2, delta=0.03)
+
+    def test_corner_rates_given_the_centre(self):
+        with_centre = [r for r in self.runs if any(p["kind"] == "centre" and not p["false_positive"] for p in r)]
+        true_corners = sum(1 for r in with_centre for p in r if p["kind"] == "corner" and not p["false_positive"])
+        fp_corners = sum(1 for r in with_centre for p in r if p["kind"] == "corner" and p["false_positive"])
+        self.assertAlmostEqual(1 - true_corners / (8 * len(with_centre)), 0.1, delta=0.01)
+        self.assertAlmostEqual(fp_corners / (8 * len(with_centre)), 0.05, delta=0.008)
+
+    def test_no_corner_without_its_centre(self):
+        for r in self.runs:
+            if not any(p["kind"] == "centre" and not p["false_positive"] for p in r):
+                self.assertFalse(any(p["kind"] == "corner" for p in r))
+
+    def test_noise_std_is_a_fraction_of_the_box(self):
+        c = np.array([p["noise"] for r in self.runs for p in r if p["kind"] == "centre" and not p["false_positive"]])
+        k = np.array([p["noise"] for r in self.runs for p in r if p["kind"] == "corner" and not p["false_positive"]])
+        trunc = 0.9866  # std of a standard normal truncated at 3 sigma
+        np.testing.assert_allclose(c.std(axis=0), 0.05 * self.box * trunc, rtol=0.05)
+        np.testing.assert_allclose(k.std(axis=0), 0.03 * self.box * trunc, rtol=0.05)
+        self.assertLessEqual(np.abs(c).max(), 3 * 0.05 * self.box + 1e-9)
+
+    def test_peak_follows_noise_magnitude(self):
+        for r in self.runs[:200]:
+            for p in r:
+                if not p["false_positive"]:
+                    sigma = (0.05 if p["kind"] == "centre" else 0.03) * self.box
+                    n = np.hypot(*(p["noise"] / sigma))
+                    self.assertAlmostEqual(p["peak"], max(1 - 2 ** (n - 4.5), 0), places=9)
+
+    def test_peak_formula(self):
+        self.assertAlmostEqual(P.peak_from_noise(0.0), 1 - 2 ** -4.5)
+        self.assertEqual(P.peak_from_noise(5.0), 0.0)
+
+    def test_render_draws_peaks_at_points(self):
+        points = [dict(kind="centre", channel=0, xy=np.array([10.4, 20.7]), radius=2, peak=0.7),
+                  dict(kind="corner", channel=3, xy=np.array([5.0, 6.0]), radius=1, peak=0.5)]
+        hm, hm_hp = P.render_prior(points, 32)
+        self.assertAlmostEqual(float(hm[0, 20, 10]), 0.7, places=6)
+        self.assertEqual(np.unravel_index(hm[0].argmax(), (32, 32)), (20, 10))
+        self.assertAlmostEqual(float(hm_hp[3, 6, 5]), 0.5, places=6)
+        self.assertEqual(float(hm_hp[[0, 1, 2, 4, 5, 6, 7]].max()), 0.0)
+
+
+if __name__ == "__main__":
+    unittest.main()

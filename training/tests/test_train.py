@@ -1,0 +1,41 @@
+"""A 20-step training run on a tiny synthetic sequence: the loss goes down, and
+a second call resumes from the checkpoint."""
+import os
+import sys
+import tempfile
+import unittest
+
+import numpy as np
+import torch
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+from centerpose_track_training import synthetic as S  # noqa: E402
+from centerpose_track_training import train as TR  # noqa: E402
+
+torch.set_num_threads(1)
+
+
+class TrainSmokeTest(unittest.TestCase):
+    def test_loss_decreases_and_run_resumes(self):
+        with tempfile.TemporaryDirectory() as d:
+            S.write_dataset(os.path.join(d, "data"), sequences=1, frames=4, width=96, height=72, seed=2)
+            args = ["--data", os.path.join(d, "data"), "--out", os.path.join(d, "run"), "--backbone", "tiny",
+                    "--input-size", "64", "--batch-size", "4", "--steps", "20", "--lr", "2e-3", "--warmup", "1",
+                    "--lr-drops", "--threads", "1", "--workers", "0", "--checkpoint-every", "10", "--no-augment",
+                    "--no-export"]
+            rc, _ = TR.train(TR.parse_args(args))
+            self.assertEqual(rc, 0)
+            ckpt = torch.load(os.path.join(d, "run", "last.pt"))
+            losses = np.array([h["total"] for h in ckpt["history"]])
+            self.assertEqual(len(losses), 20)
+            self.assertLess(losses[-5:].mean(), 0.8 * losses[:5].mean())
+            self.assertTrue(os.path.isfile(os.path.join(d, "run", "losses.png")))
+            args[args.index("--steps") + 1] = "23"
+            rc, _ = TR.train(TR.parse_args(args))
+            ckpt = torch.load(os.path.join(d, "run", "last.pt"))
+            self.assertEqual(ckpt["step"], 23)
+            self.assertEqual(len(ckpt["history"]), 23)
+
+
+if __name__ == "__main__":
+    unittest.main()
