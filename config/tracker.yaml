@@ -1,5 +1,84 @@
 # centerpose_track TrackerNodelet parameters. Every value here is the default.
 # (Loaded with subst_value, so $(find centerpose_track) works in paths.)
+# Units are in brackets; "up to scale" = in units of the object's height.
 
+# --- Input ---------------------------------------------------------------
 # image_transport transport for the input image (raw, compressed, ...).
 image_transport: raw
+# true: the image is rectified; intrinsics come from CameraInfo P and no
+# distortion is applied. false: K and D (plumb_bob / rational_polynomial).
+input_is_rectified: false
+# Reset every track when an image stamp is older than the previous one
+# (rosbag play --loop, a restarted camera driver). One info message per jump.
+reset_on_time_jump: true
+
+# --- Outputs -------------------------------------------------------------
+# Broadcast one tf frame per output track, child "<tf_prefix><class>_<id>",
+# parent = the image's frame_id. While true the tracker runs even when nobody
+# subscribes to a topic (tf has no subscriber count).
+publish_tf: true
+# Prefix of the tracks' tf frames (e.g. "cpt/").
+tf_prefix: ""
+# Fixed frame (e.g. "world", "map") to publish the poses in as well, on
+# ~cuboids_output_frame, via a tf lookup at the image stamp. "" = off.
+output_frame: ""
+# How long that tf lookup may wait [s]. A missing transform skips the
+# ~cuboids_output_frame message with a warning (at most one per 5 s).
+tf_timeout: 0.05
+# Lifetime of the rviz markers [s]; 0 = until replaced.
+marker_lifetime: 0.5
+# Feed the previous frame's rendered tracks to the network (CenterPoseTrack's
+# prior heatmaps, SPEC 5). false = frame-by-frame network, tracking still on.
+use_prior_heatmaps: true
+
+# --- Category --------------------------------------------------------------
+# Which section of `categories` to use. The launch args `model` and
+# `model_description` override that section's files.
+category: box
+categories:
+  box:
+    # ONNX model and its description file (docs/model_description.md).
+    model: $(find centerpose_track)/models/box.onnx
+    model_description: $(find centerpose_track)/models/box.yaml
+    # Name in messages, markers and tf frames ("" = the category name).
+    class_name: box
+    # Real height of the tracked objects [m]: turns the up-to-scale pose into
+    # metres (translation, covariance, metric_dimensions; is_metric true).
+    # 0 = publish up to scale (is_metric false).
+    object_height_m: 0.0
+    # Per-category thresholds; any key of `core` below may be set here.
+    vis_thresh: 0.3
+    new_thresh: 0.3
+
+# --- Tracking core (SPEC sections 2, 4, 5); every key is optional ----------
+core:
+  # Decoder (SPEC 2)
+  max_detections: 100          # centre peaks kept after NMS (K)
+  vis_thresh: 0.3              # detections kept above this score [0..1]
+  hm_hp_thresh: 0.1            # heatmap corner valid above this score [0..1]
+  hm_hp_window: 11             # window for heatmap-corner moments [cells]
+  hm_corner_max_dist: 0.5      # heatmap corner within this x max(w, h) of the displacement corner
+  box_nms_iou: 0.5             # soft-NMS IoU threshold on 2D boxes
+  soft_nms_sigma: 0.5          # Gaussian soft-NMS sigma
+  default_disp_sigma_cells: 1.0  # displacement-corner std without an uncertainty head [cells]
+  default_scale_sigma: 0.1     # relative-dimension std without an uncertainty head
+  # Tracker (SPEC 4)
+  association: greedy          # greedy (score order) or hungarian
+  use_kalman_filter: true      # Kalman filter on the corners (SPEC 4.5)
+  use_dimension_filter: true   # Bayesian filter on the dimensions (SPEC 4.6)
+  new_thresh: 0.3              # a detection starts a track above this score
+  max_age: 5                   # frames a track coasts unmatched before it dies
+  confirm_hits: 2              # matched frames before a track is CONFIRMED
+  velocity_variance_px2: 20.0  # R of the corner velocity measurement [px^2]
+  process_noise_px2: 1.0       # Kalman process noise Q (position, velocity) [px^2]
+  confidence_a: 9.0            # corner confidence k(sigma) (SPEC 4.7): k = 0 at a [px]
+  confidence_b: 3.0            #   k = 1 - c at b [px]
+  confidence_c: 0.15
+  pnp_min_confidence: 0.15     # corners below this k are left out of PnP
+  output_min_mean_confidence: 0.25  # a track is published only above this mean k
+  # PnP (SPEC 3)
+  pnp_min_corners: 4           # fewer valid corners: no pose
+  pnp_epnp_below: 6            # EPnP start below this many corners
+  # Prior heatmaps (SPEC 5)
+  prior_min_score: 0.1         # tracks drawn into the prior at or above this score
+  prior_min_overlap: 0.7       # CornerNet radius overlap of the blobs

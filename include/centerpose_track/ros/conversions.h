@@ -1,0 +1,51 @@
+// Conversions between the ROS-free core structs (Track, CameraIntrinsics) and
+// ROS messages: TrackedCuboid (every field), intrinsics from CameraInfo through
+// image_geometry, metric scaling (SPEC 3 "relative cuboid") and frame changes.
+#pragma once
+
+#include <string>
+
+#include <Eigen/Geometry>
+#include <geometry_msgs/PoseWithCovariance.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <image_geometry/pinhole_camera_model.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+
+#include "centerpose_track/TrackedCuboid.h"
+#include "centerpose_track/TrackedCuboidArray.h"
+#include "centerpose_track/core/camera.h"
+#include "centerpose_track/core/track.h"
+
+namespace centerpose_track {
+
+// Intrinsics of a camera model: P (no distortion) for rectified input, else K
+// and D. The size is the CameraInfo's (binning and ROI are not supported).
+CameraIntrinsics intrinsicsFromCameraModel(const image_geometry::PinholeCameraModel& model,
+                                           bool input_is_rectified);
+
+// Why an Image + CameraInfo pair cannot be processed ("" if it can):
+// unsupported encoding, zero or non-finite focal length, size mismatch.
+std::string checkInput(const sensor_msgs::Image& image, const sensor_msgs::CameraInfo& info,
+                       bool input_is_rectified);
+
+// T_camera_object translation and covariance translation block times scale_m
+// (translation block scale^2, cross blocks scale): height units -> metres.
+Eigen::Matrix<double, 6, 6> scaleCovariance(const Eigen::Matrix<double, 6, 6>& covariance, double scale);
+
+// One track as a message. scale_m > 0 makes the pose and metric_dimensions
+// metric (is_metric true); 0 leaves them in units of the object's height.
+TrackedCuboid toMsg(const Track& track, const std_msgs::Header& header, const std::string& class_name,
+                    double scale_m);
+
+geometry_msgs::Pose toPoseMsg(const Eigen::Isometry3d& T);
+Eigen::Isometry3d fromPoseMsg(const geometry_msgs::Pose& pose);
+
+// The pose of `cuboid` re-expressed in the frame of T_target_source (its
+// covariance rotated with it); the header's frame_id becomes target_frame.
+TrackedCuboid transformCuboid(const TrackedCuboid& cuboid, const geometry_msgs::TransformStamped& T_target_source);
+
+// tf child frame of one track: <prefix><class>_<id>.
+std::string trackFrameId(const std::string& prefix, const std::string& class_name, int track_id);
+
+}  // namespace centerpose_track

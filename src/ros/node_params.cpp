@@ -1,0 +1,110 @@
+// Reads the TrackerNodelet's parameters (config/tracker.yaml) into NodeParams,
+// including every CoreParams threshold (SPEC 2, 4, 5), and checks their values.
+#include "centerpose_track/ros/node_params.h"
+
+#include <sstream>
+
+namespace centerpose_track {
+namespace {
+
+// Reads ~<ns>/<name> into *value if present (keeps the default otherwise).
+template <typename T>
+void read(const ros::NodeHandle& nh, const std::string& name, T* value) {
+  nh.param(name, *value, *value);
+}
+
+void readCoreParams(const ros::NodeHandle& core, CoreParams* p) {
+  read(core, "max_detections", &p->max_detections);
+  read(core, "vis_thresh", &p->vis_thresh);
+  read(core, "hm_hp_thresh", &p->hm_hp_thresh);
+  read(core, "hm_hp_window", &p->hm_hp_window);
+  read(core, "hm_corner_max_dist", &p->hm_corner_max_dist);
+  read(core, "box_nms_iou", &p->box_nms_iou);
+  read(core, "soft_nms_sigma", &p->soft_nms_sigma);
+  read(core, "default_disp_sigma_cells", &p->default_disp_sigma_cells);
+  read(core, "default_scale_sigma", &p->default_scale_sigma);
+  std::string association = p->association == AssociationMethod::kHungarian ? "hungarian" : "greedy";
+  read(core, "association", &association);
+  p->association = association == "hungarian" ? AssociationMethod::kHungarian : AssociationMethod::kGreedy;
+  read(core, "use_kalman_filter", &p->use_kalman_filter);
+  read(core, "use_dimension_filter", &p->use_dimension_filter);
+  read(core, "new_thresh", &p->new_thresh);
+  read(core, "max_age", &p->max_age);
+  read(core, "confirm_hits", &p->confirm_hits);
+  read(core, "velocity_variance_px2", &p->velocity_variance_px2);
+  read(core, "process_noise_px2", &p->process_noise_px2);
+  read(core, "confidence_a", &p->confidence_a);
+  read(core, "confidence_b", &p->confidence_b);
+  read(core, "confidence_c", &p->confidence_c);
+  read(core, "pnp_min_confidence", &p->pnp_min_confidence);
+  read(core, "output_min_mean_confidence", &p->output_min_mean_confidence);
+  read(core, "pnp_min_corners", &p->pnp_min_corners);
+  read(core, "pnp_epnp_below", &p->pnp_epnp_below);
+  read(core, "prior_min_score", &p->prior_min_score);
+  read(core, "prior_min_overlap", &p->prior_min_overlap);
+}
+
+bool fail(std::string* error, const std::string& message) {
+  if (error) *error = message;
+  return false;
+}
+
+}  // namespace
+
+bool loadNodeParams(const ros::NodeHandle& pnh, NodeParams* p, std::string* error) {
+  read(pnh, "image_transport", &p->image_transport);
+  read(pnh, "input_is_rectified", &p->input_is_rectified);
+  read(pnh, "publish_tf", &p->publish_tf);
+  read(pnh, "tf_prefix", &p->tf_prefix);
+  read(pnh, "output_frame", &p->output_frame);
+  read(pnh, "tf_timeout", &p->tf_timeout_s);
+  read(pnh, "marker_lifetime", &p->marker_lifetime_s);
+  read(pnh, "reset_on_time_jump", &p->reset_on_time_jump);
+  read(pnh, "use_prior_heatmaps", &p->pipeline.use_prior_heatmaps);
+  readCoreParams(ros::NodeHandle(pnh, "core"), &p->pipeline.core);
+
+  // The category section: its values override the global ones above.
+  read(pnh, "category", &p->category);
+  const std::string section = "categories/" + p->category;
+  if (pnh.hasParam("categories") && !pnh.hasParam(section)) {
+    XmlRpc::XmlRpcValue all;
+    std::ostringstream known;
+    if (pnh.getParam("categories", all) && all.getType() == XmlRpc::XmlRpcValue::TypeStruct)
+      for (auto it = all.begin(); it != all.end(); ++it) known << " " << it->first;
+    return fail(error, "category '" + p->category + "' has no section ~" + section + " (known:" + known.str() + ")");
+  }
+  const ros::NodeHandle cat(pnh, section);
+  read(cat, "model", &p->pipeline.model_path);
+  read(cat, "model_description", &p->pipeline.description_path);
+  read(cat, "object_height_m", &p->object_height_m);
+  read(cat, "class_name", &p->class_name);
+  readCoreParams(cat, &p->pipeline.core);  // per-category thresholds
+
+  // Launch-file overrides.
+  std::string model, description;
+  if (pnh.getParam("model", model) && !model.empty()) p->pipeline.model_path = model;
+  if (pnh.getParam("model_description", description) && !description.empty())
+    p->pipeline.description_path = description;
+  if (p->class_name.empty()) p->class_name = p->category;
+
+  if (p->pipeline.model_path.empty())
+    return fail(error, "no model: set ~" + section + "/model (or ~model) to an ONNX file");
+  if (p->pipeline.description_path.empty()) {
+    // Default: the description beside the model, <model without .onnx>.yaml.
+    std::string base = p->pipeline.model_path;
+    const size_t dot = base.rfind(".onnx");
+    if (dot != std::string::npos) base = base.substr(0, dot);
+    p->pipeline.description_path = base + ".yaml";
+  }
+  if (!(p->object_height_m >= 0.0)) return fail(error, "object_height_m must be >= 0 (0 = up to scale)");
+  if (!(p->tf_timeout_s >= 0.0)) return fail(error, "tf_timeout must be >= 0 s");
+  if (!(p->marker_lifetime_s >= 0.0)) return fail(error, "marker_lifetime must be >= 0 s");
+  const CoreParams& c = p->pipeline.core;
+  if (c.max_detections < 1 || c.max_age < 0 || c.pnp_min_corners < 4 || c.hm_hp_window < 1)
+    return fail(error, "core: max_detections >= 1, max_age >= 0, pnp_min_corners >= 4, hm_hp_window >= 1 required");
+  if (!(c.vis_thresh >= 0.0 && c.vis_thresh <= 1.0) || !(c.new_thresh >= 0.0 && c.new_thresh <= 1.0))
+    return fail(error, "vis_thresh and new_thresh must lie in [0, 1]");
+  return true;
+}
+
+}  // namespace centerpose_track

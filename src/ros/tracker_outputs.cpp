@@ -1,0 +1,95 @@
+// Publishing side of the TrackerNodelet: messages, tf, markers, debug image and
+// the optional fixed-frame copy of the poses, for one frame at a time.
+#include "centerpose_track/ros/tracker_outputs.h"
+
+#include <cv_bridge/cv_bridge.h>
+#include <sensor_msgs/image_encodings.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include "centerpose_track/ros/conversions.h"
+#include "centerpose_track/ros/visualization.h"
+
+namespace centerpose_track {
+
+TrackerOutputs::TrackerOutputs(ros::NodeHandle& pnh, const NodeParams& params,
+                               const std::function<void()>& connect_cb)
+    : params_(params) {
+  auto cb = [connect_cb](const ros::SingleSubscriberPublisher&) { connect_cb(); };
+  auto image_cb = [connect_cb](const image_transport::SingleSubscriberPublisher&) { connect_cb(); };
+  it_ = std::make_shared<image_transport::ImageTransport>(pnh);
+  pub_cuboids_ = pnh.advertise<TrackedCuboidArray>("cuboids", 1, cb, cb);
+  pub_markers_ = pnh.advertise<visualization_msgs::MarkerArray>("markers", 1, cb, cb);
+  pub_debug_ = it_->advertise("debug_image", 1, image_cb, image_cb);
+  if (!params_.output_frame.empty()) {
+    pub_cuboids_output_ = pnh.advertise<TrackedCuboidArray>("cuboids_output_frame", 1, cb, cb);
+    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
+    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_);
+  }
+}
+
+bool TrackerOutputs::anyoneListening() const {
+  return params_.publish_tf || pub_cuboids_.getNumSubscribers() > 0 || pub_markers_.getNumSubscribers() > 0 ||
+         pub_debug_.getNumSubscribers() > 0 || (pub_cuboids_output_ && pub_cuboids_output_.getNumSubscribers() > 0);
+}
+
+void TrackerOutputs::onTimeJump() {
+  if (tf_buffer_) tf_buffer_->clear();
+}
+
+void TrackerOutputs::publish(const std_msgs::Header& header, const std::vector<Track>& tracks,
+                             const CameraIntrinsics& camera, const cv::Mat& bgr, const std::string& model_name) {
+  TrackedCuboidArray cuboids;
+  cuboids.header = header;
+  cuboids.model_name = model_name;
+  for (const Track& t : tracks) cuboids.cuboids.push_back(toMsg(t, header, params_.class_name, params_.object_height_m));
+  pub_cuboids_.publish(cuboids);
+
+  if (params_.publish_tf && !cuboids.cuboids.empty()) {
+    if (header.frame_id.empty()) {
+      if (!warned_empty_frame_)
+        ROS_WARN("centerpose_track: the images have an empty frame_id: no tf frames are published for the tracks");
+      warned_empty_frame_ = true;
+    } else {
+      std::vector<geometry_msgs::TransformStamped> transforms;
+      for (const TrackedCuboid& c : cuboids.cuboids) {
+        geometry_msgs::TransformStamped T;
+        T.header = header;
+        T.child_frame_id = trackFrameId(params_.tf_prefix, c.class_name, c.track_id);
+        T.transform.translation.x = c.pose.pose.position.x;
+        T.transform.translation.y = c.pose.pose.position.y;
+        T.transform.translation.z = c.pose.pose.position.z;
+        T.transform.rotation = c.pose.pose.orientation;
+        transforms.push_back(T);
+      }
+      tf_broadcaster_.sendTransform(transforms);
+    }
+  }
+  if (pub_markers_.getNumSubscribers() > 0) pub_markers_.publish(makeMarkers(cuboids, params_.marker_lifetime_s));
+  if (pub_cuboids_output_ && pub_cuboids_output_.getNumSubscribers() > 0) publishOutputFrame(cuboids);
+  if (pub_debug_.getNumSubscribers() > 0) {
+    cv_bridge::CvImage debug(header, sensor_msgs::image_encodings::BGR8, bgr.clone());
+    drawTracks(tracks, camera, params_.class_name, &debug.image);
+    pub_debug_.publish(debug.toImageMsg());
+  }
+}
+
+void TrackerOutputs::publishOutputFrame(const TrackedCuboidArray& cuboids) {
+  geometry_msgs::TransformStamped T_output_camera;
+  try {
+    T_output_camera = tf_buffer_->lookupTransform(params_.output_frame, cuboids.header.frame_id, cuboids.header.stamp,
+                                                  ros::Duration(params_.tf_timeout_s));
+  } catch (const tf2::TransformException& e) {
+    ROS_WARN_THROTTLE(5.0, "centerpose_track: no ~cuboids_output_frame for this frame: tf '%s' <- '%s' at %.3f: %s",
+                      params_.output_frame.c_str(), cuboids.header.frame_id.c_str(), cuboids.header.stamp.toSec(),
+                      e.what());
+    return;
+  }
+  TrackedCuboidArray out;
+  out.header = cuboids.header;
+  out.header.frame_id = params_.output_frame;
+  out.model_name = cuboids.model_name;
+  for (const TrackedCuboid& c : cuboids.cuboids) out.cuboids.push_back(transformCuboid(c, T_output_camera));
+  pub_cuboids_output_.publish(out);
+}
+
+}  // namespace centerpose_track
