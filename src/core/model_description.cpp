@@ -209,7 +209,7 @@ bool loadModelDescription(const std::string& path, ModelDescription* description
   try {
     if (!fs.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML)) return fail("cannot open the file");
   } catch (const cv::Exception& e) {
-    return fail("not a valid OpenCV YAML file (the first line must be %YAML:1.0 or %YAML 1.0): " + e.msg);
+    return fail("not a valid OpenCV YAML file (the first line must be %YAML:1.0 or %YAML 1.0): " + e.err);
   }
 
   ModelDescription d;

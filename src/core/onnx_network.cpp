@@ -19,6 +19,12 @@ double msSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
+// cv::Exception::msg ends with a newline.
+std::string trimmed(const std::string& s) {
+  const size_t last = s.find_last_not_of(" \n\r\t");
+  return last == std::string::npos ? std::string() : s.substr(0, last + 1);
+}
+
 bool isHeatmap(const std::string& name) { return name == head::kHm || name == head::kHmHp; }
 
 cv::Mat zerosBlob(int channels, int size) {
@@ -146,7 +152,7 @@ std::unique_ptr<OnnxNetwork> OnnxNetwork::load(const std::string& onnx_path, con
   try {
     network->net_ = cv::dnn::readNetFromONNX(onnx_path);
   } catch (const cv::Exception& e) {
-    return fail(onnx_path, "OpenCV DNN cannot read the model: " + e.msg);
+    return fail(onnx_path, "OpenCV DNN cannot read the model: " + trimmed(e.msg));
   }
   if (network->net_.empty()) return fail(onnx_path, "OpenCV DNN read an empty network");
   network->net_.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
@@ -170,7 +176,7 @@ std::unique_ptr<OnnxNetwork> OnnxNetwork::load(const std::string& onnx_path, con
     }
     network->net_.forward(outs, network->output_names_);
   } catch (const cv::Exception& e) {
-    return fail(onnx_path, "forward pass on zeros failed: " + e.msg);
+    return fail(onnx_path, "forward pass on zeros failed: " + trimmed(e.msg));
   }
   if (outs.size() != d.outputs.size()) {
     return fail(onnx_path, "OpenCV DNN returned " + std::to_string(outs.size()) + " outputs for " +
@@ -250,7 +256,7 @@ Heads OnnxNetwork::runNet(const NetworkInputs& in, InferenceStats* stats) {
     // By name: getUnconnectedOutLayersNames() is sorted, not in ONNX order.
     net_.forward(outs, output_names_);
   } catch (const cv::Exception& e) {
-    throw std::runtime_error(onnx_path_ + ": forward failed: " + e.msg);
+    throw std::runtime_error(onnx_path_ + ": forward failed: " + trimmed(e.msg));
   }
   stats->forward_ms = msSince(start);
 

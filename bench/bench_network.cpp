@@ -1,0 +1,102 @@
+// Speed of the network stage (SPEC section 1): preprocessing a 640x480 frame to
+// 256 and 512, the forward pass of the test fixtures, and of every shipped
+// models/*.onnx (with its .yaml) at 1 and 2 threads.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "centerpose_track/core/onnx_network.h"
+#include "centerpose_track/core/preprocess.h"
+
+#ifndef CPT_SOURCE_DIR
+#define CPT_SOURCE_DIR "."
+#endif
+
+namespace centerpose_track {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The repository root: CPT_SOURCE_DIR if the build defines it, else the current directory.
+fs::path sourceDir() {
+  const char* env = std::getenv("CPT_SOURCE_DIR");
+  return env ? fs::path(env) : fs::path(CPT_SOURCE_DIR);
+}
+
+cv::Mat frame640x480() {
+  cv::Mat image(480, 640, CV_8UC3);
+  cv::RNG(1).fill(image, cv::RNG::UNIFORM, 0, 256);
+  return image;
+}
+
+void BM_Preprocess640x480(benchmark::State& state) {
+  const int size = int(state.range(0));
+  Preprocessor pre(size, 4, {{0.408, 0.447, 0.470}}, {{0.289, 0.274, 0.278}});
+  const cv::Mat image = frame640x480();
+  for (auto _ : state) benchmark::DoNotOptimize(pre.run(image).data);
+}
+BENCHMARK(BM_Preprocess640x480)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond);
+
+// infer() on a 640x480 frame (preprocess + forward + copy) with a zero prior.
+void runInfer(benchmark::State& state, const std::string& onnx, int threads) {
+  OnnxNetworkOptions options;
+  options.num_threads = threads;
+  std::string error;
+  auto net = OnnxNetwork::load(onnx, OnnxNetwork::descriptionPathFor(onnx), &error, options);
+  if (!net) {
+    state.SkipWithError(error.c_str());
+    return;
+  }
+  const int s = net->inputSize();
+  PriorHeatmaps prior{HeadTensor(1, s, s), HeadTensor(8, s, s)};
+  const cv::Mat image = frame640x480();
+  double forward_ms = 0.0, preprocess_ms = 0.0;
+  for (auto _ : state) {
+    InferenceStats stats;
+    benchmark::DoNotOptimize(net->infer(image, &prior, &stats));
+    forward_ms += stats.forward_ms;
+    preprocess_ms += stats.preprocess_ms;
+  }
+  state.counters["forward_ms"] = forward_ms / double(state.iterations());
+  state.counters["preprocess_ms"] = preprocess_ms / double(state.iterations());
+  state.counters["input"] = s;
+}
+
+void registerModelBenchmarks() {
+  const fs::path root = sourceDir();
+  for (const char* fixture : {"tiny_cpt", "tiny_cp"}) {
+    const std::string onnx = (root / "test" / "data" / (std::string(fixture) + ".onnx")).string();
+    benchmark::RegisterBenchmark(("BM_InferFixture/" + std::string(fixture)).c_str(),
+                                 [onnx](benchmark::State& s) { runInfer(s, onnx, 1); })
+        ->Unit(benchmark::kMillisecond);
+  }
+  const fs::path models = root / "models";
+  if (!fs::is_directory(models)) return;
+  for (const auto& entry : fs::directory_iterator(models)) {
+    if (entry.path().extension() != ".onnx") continue;
+    const std::string onnx = entry.path().string();
+    for (int threads : {1, 2}) {
+      benchmark::RegisterBenchmark(
+          ("BM_InferShipped/" + entry.path().stem().string() + "/threads:" + std::to_string(threads)).c_str(),
+          [onnx, threads](benchmark::State& s) { runInfer(s, onnx, threads); })
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(2.0);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace centerpose_track
+
+int main(int argc, char** argv) {
+  centerpose_track::registerModelBenchmarks();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
