@@ -1,0 +1,77 @@
+// The tracking step of CenterPoseTrack (SPEC 4, paper III-D/III-E): associate
+// detections to tracks, Kalman-filter the corners, fuse the dimensions over the
+// track's history, gate corners by confidence and solve PnP for the output pose.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "centerpose_track/core/association.h"
+#include "centerpose_track/core/camera.h"
+#include "centerpose_track/core/corner_kalman_filter.h"
+#include "centerpose_track/core/cuboid_pnp.h"
+#include "centerpose_track/core/detection.h"
+#include "centerpose_track/core/dimension_filter.h"
+#include "centerpose_track/core/params.h"
+#include "centerpose_track/core/track.h"
+
+namespace centerpose_track {
+
+// A track given from outside (paper Table II: ground-truth, noisy ground-truth
+// or first-frame initialisation).
+struct TrackInit {
+  int class_id = 0;
+  // Up to scale: translation in units of the object's height (height = 1).
+  Eigen::Isometry3d T_camera_object = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d dimensions_rel{1, 1, 1};
+  double score = 1.0;
+  double corner_sigma_px = 1.0;                  // std of the projected corners
+  Eigen::Vector3d dimensions_sigma{0.05, 0.05, 0.05};
+};
+
+class Tracker {
+ public:
+  explicit Tracker(const CoreParams& params = CoreParams());
+
+  // One frame (SPEC 4.3-4.8). Ids start at 1, strictly increase and are never
+  // reused. Returns every live track; Track::output says which pass the gate
+  // (valid pose and mean corner confidence above output_min_mean_confidence).
+  const std::vector<Track>& step(const std::vector<Detection>& detections, const CameraIntrinsics& camera);
+
+  // Drops every track; ids go on increasing.
+  void reset();
+  // Replaces the tracks by the given ones (each with a new id, confirmed).
+  void initialise(const std::vector<TrackInit>& inits, const CameraIntrinsics& camera);
+
+  const std::vector<Track>& tracks() const { return tracks_; }
+  const CoreParams& params() const { return params_; }
+
+ private:
+  // The filters behind one Track (same index as in tracks_).
+  struct TrackFilters {
+    CornerKalmanFilter corners;
+    DimensionFilter dimensions;
+    Eigen::Vector2d center_velocity_px{0, 0};  // per frame, moves coasting tracks
+  };
+
+  void birth(const Detection& detection, const CameraIntrinsics& camera);
+  void updateMatched(Track& track, TrackFilters& filters, const Detection& detection);
+  void coast(Track& track, TrackFilters& filters);
+  // Corners, confidences, dimensions, PnP, reprojection and the output gate.
+  void refresh(Track& track, TrackFilters& filters, const CameraIntrinsics& camera);
+
+  CoreParams params_;
+  CuboidPnP pnp_;
+  std::vector<Track> tracks_;
+  std::vector<TrackFilters> filters_;
+  std::vector<AssociationTrack> gates_;  // reused every step
+  int next_id_ = 1;
+};
+
+// Frame-by-frame decoding without tracking ("CenterPose"): PnP on all finite
+// fused corners of one detection with its own dimensions.
+CuboidPose solveDetection(const Detection& detection, const CameraIntrinsics& camera, const CoreParams& params);
+
+}  // namespace centerpose_track

@@ -1,0 +1,240 @@
+// One tracking step per frame (SPEC 4.3-4.8): association, corner Kalman filter,
+// dimension filter, confidence-gated PnP with a warm start from the last pose.
+#include "centerpose_track/core/tracker.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace centerpose_track {
+
+namespace {
+
+bool finiteDetection(const Detection& d) {
+  return std::isfinite(d.score) && d.center_px.allFinite() && d.box_px.allFinite();
+}
+
+// Current minus previous corner positions: the velocity measurement (-tracking_hp).
+CornerArray cornerVelocity(const Detection& d) {
+  CornerArray v;
+  for (int i = 0; i < kNumCorners; ++i) v[i] = -d.tracking_hp_px[i];
+  return v;
+}
+
+Eigen::Vector2d meanVelocity(const CornerKalmanFilter& kf) {
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  int n = 0;
+  for (int i = 0; i < kNumCorners; ++i) {
+    const Eigen::Vector2d v = kf.velocity(i);
+    if (v.allFinite()) {
+      sum += v;
+      ++n;
+    }
+  }
+  return n > 0 ? Eigen::Vector2d(sum / n) : Eigen::Vector2d::Zero();
+}
+
+}  // namespace
+
+Tracker::Tracker(const CoreParams& params) : params_(params), pnp_(params) {}
+
+void Tracker::reset() {
+  tracks_.clear();
+  filters_.clear();
+}
+
+const std::vector<Track>& Tracker::step(const std::vector<Detection>& detections, const CameraIntrinsics& camera) {
+  // SPEC 4.3: associate with the tracks' previous-frame state.
+  gates_.clear();
+  for (size_t t = 0; t < tracks_.size(); ++t)
+    gates_.push_back(associationTrack(tracks_[t], filters_[t].center_velocity_px));
+  const AssociationResult result = associate(gates_, detections, params_.association);
+
+  // SPEC 4.4: matched tracks predict + update, unmatched ones predict only.
+  for (const auto& match : result.matches)
+    updateMatched(tracks_[match.first], filters_[match.first], detections[match.second]);
+  for (int t : result.unmatched_tracks) coast(tracks_[t], filters_[t]);
+
+  // Tracks unmatched for more than max_age frames die.
+  size_t kept = 0;
+  for (size_t t = 0; t < tracks_.size(); ++t) {
+    if (tracks_[t].consecutive_misses > params_.max_age) continue;
+    if (kept != t) {
+      tracks_[kept] = tracks_[t];
+      filters_[kept] = filters_[t];
+    }
+    ++kept;
+  }
+  tracks_.resize(kept);
+  filters_.resize(kept);
+
+  // SPEC 4.5-4.8 for the live tracks; births (refreshed in birth()) after them.
+  const size_t num_old = tracks_.size();
+  for (size_t t = 0; t < num_old; ++t) refresh(tracks_[t], filters_[t], camera);
+  for (int d : result.unmatched_detections) {
+    const Detection& detection = detections[d];
+    if (finiteDetection(detection) && detection.score > params_.new_thresh) birth(detection, camera);
+  }
+  return tracks_;
+}
+
+void Tracker::updateMatched(Track& track, TrackFilters& filters, const Detection& detection) {
+  const CornerArray velocity = cornerVelocity(detection);
+  const CornerArray* velocity_px = detection.has_tracking ? &velocity : nullptr;
+  filters.corners.predict();
+  filters.corners.update(detection.corner_px, detection.corner_sigma_px, velocity_px);
+  filters.dimensions.update(detection.dimensions_rel, detection.dimensions_sigma);
+  if (!params_.use_kalman_filter) {  // "w/o filtering": the detection as it is
+    track.corner_px = detection.corner_px;
+    track.corner_sigma_px = detection.corner_sigma_px;
+  }
+  if (!params_.use_dimension_filter || !filters.dimensions.initialised()) {
+    track.dimensions_rel = detection.dimensions_rel;
+    track.dimensions_sigma = detection.dimensions_sigma;
+  }
+  if (params_.use_kalman_filter)
+    filters.center_velocity_px = meanVelocity(filters.corners);
+  else if (detection.has_tracking && detection.tracking_px.allFinite())
+    filters.center_velocity_px = -detection.tracking_px;
+  else
+    filters.center_velocity_px.setZero();
+  track.score = detection.score;
+  track.center_px = detection.center_px;
+  track.box_px = detection.box_px;
+  track.age += 1;
+  track.hits += 1;
+  track.consecutive_misses = 0;
+  track.state = track.hits >= params_.confirm_hits ? TrackState::kConfirmed : TrackState::kTentative;
+}
+
+void Tracker::coast(Track& track, TrackFilters& filters) {
+  filters.corners.predict();
+  if (params_.use_kalman_filter) filters.center_velocity_px = meanVelocity(filters.corners);
+  const Eigen::Vector2d& v = filters.center_velocity_px;
+  track.center_px += v;
+  track.box_px += Eigen::Vector4d(v.x(), v.y(), v.x(), v.y());
+  track.age += 1;
+  track.consecutive_misses += 1;
+  track.state = TrackState::kCoasting;
+}
+
+void Tracker::birth(const Detection& detection, const CameraIntrinsics& camera) {
+  Track track;
+  track.id = next_id_++;
+  track.class_id = detection.class_id;
+  track.score = detection.score;
+  track.state = params_.confirm_hits <= 1 ? TrackState::kConfirmed : TrackState::kTentative;
+  track.age = 1;
+  track.hits = 1;
+  track.center_px = detection.center_px;
+  track.box_px = detection.box_px;
+  track.corner_px = detection.corner_px;
+  track.corner_sigma_px = detection.corner_sigma_px;
+  track.dimensions_rel = detection.dimensions_rel;
+  track.dimensions_sigma = detection.dimensions_sigma;
+
+  TrackFilters filters{CornerKalmanFilter(params_.process_noise_px2, params_.velocity_variance_px2), {}, {0, 0}};
+  const CornerArray velocity = cornerVelocity(detection);
+  filters.corners.initialise(detection.corner_px, detection.corner_sigma_px,
+                             detection.has_tracking ? &velocity : nullptr);
+  filters.dimensions.update(detection.dimensions_rel, detection.dimensions_sigma);
+  if (params_.use_kalman_filter)
+    filters.center_velocity_px = meanVelocity(filters.corners);
+  else if (detection.has_tracking && detection.tracking_px.allFinite())
+    filters.center_velocity_px = -detection.tracking_px;
+  tracks_.push_back(track);
+  filters_.push_back(filters);
+  refresh(tracks_.back(), filters_.back(), camera);
+}
+
+void Tracker::initialise(const std::vector<TrackInit>& inits, const CameraIntrinsics& camera) {
+  reset();
+  for (const TrackInit& init : inits) {
+    Keypoints2d keypoints_px;
+    projectCuboid(camera, init.T_camera_object, init.dimensions_rel, &keypoints_px);
+    Track track;
+    track.id = next_id_++;
+    track.class_id = init.class_id;
+    track.score = init.score;
+    track.state = TrackState::kConfirmed;
+    track.age = 1;
+    track.hits = 1;
+    Eigen::Vector2d lo = keypoints_px[1], hi = keypoints_px[1];
+    for (int i = 0; i < kNumCorners; ++i) {
+      track.corner_px[i] = keypoints_px[i + 1];
+      track.corner_sigma_px[i] = Eigen::Vector2d::Constant(init.corner_sigma_px);
+      lo = lo.cwiseMin(keypoints_px[i + 1]);
+      hi = hi.cwiseMax(keypoints_px[i + 1]);
+    }
+    // The 2D box as the decoder sees it: the corners' box clipped to the image.
+    const Eigen::Vector2d image_max(camera.width - 1, camera.height - 1);
+    lo = lo.cwiseMax(Eigen::Vector2d::Zero()).cwiseMin(image_max);
+    hi = hi.cwiseMax(Eigen::Vector2d::Zero()).cwiseMin(image_max);
+    track.box_px << lo.x(), lo.y(), hi.x(), hi.y();
+    track.center_px = 0.5 * (lo + hi);
+    track.dimensions_rel = init.dimensions_rel;
+    track.dimensions_sigma = init.dimensions_sigma;
+    track.pose.valid = init.T_camera_object.translation().z() > 0.0;
+    track.pose.T_camera_object = init.T_camera_object;
+
+    TrackFilters filters{CornerKalmanFilter(params_.process_noise_px2, params_.velocity_variance_px2), {}, {0, 0}};
+    filters.corners.initialise(track.corner_px, track.corner_sigma_px);
+    filters.dimensions.update(init.dimensions_rel, init.dimensions_sigma);
+    tracks_.push_back(track);
+    filters_.push_back(filters);
+    refresh(tracks_.back(), filters_.back(), camera);  // warm-started from the given pose
+  }
+}
+
+void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsics& camera) {
+  const CoreParams& p = params_;
+  // SPEC 4.5 / 4.7: filtered corners and their confidence.
+  double sum_k = 0.0;
+  for (int i = 0; i < kNumCorners; ++i) {
+    double sigma_px;
+    if (p.use_kalman_filter) {
+      track.corner_px[i] = filters.corners.position(i);
+      track.corner_sigma_px[i] = filters.corners.positionSigma(i);
+      sigma_px = filters.corners.sigma(i);
+    } else {
+      sigma_px = track.corner_sigma_px[i].norm();
+      if (!track.corner_px[i].allFinite()) sigma_px = std::numeric_limits<double>::infinity();
+    }
+    track.corner_confidence[i] = cornerConfidence(sigma_px, p.confidence_a, p.confidence_b, p.confidence_c);
+    sum_k += track.corner_confidence[i];
+  }
+  // SPEC 4.6: fused dimensions (the last detection's when the filter is off).
+  if (p.use_dimension_filter && filters.dimensions.initialised()) {
+    track.dimensions_rel = filters.dimensions.dimensions(track.dimensions_rel);
+    track.dimensions_sigma = filters.dimensions.sigma();
+  }
+
+  // SPEC 4.7 / 4.8: PnP on the confident corners, warm-started from the last pose.
+  CornerMask use;
+  for (int i = 0; i < kNumCorners; ++i) use[i] = track.corner_confidence[i] >= p.pnp_min_confidence;
+  const CuboidPose previous = track.pose;
+  track.pose = pnp_.solve(track.corner_px, track.corner_sigma_px, use, track.dimensions_rel, camera,
+                          previous.valid ? &previous : nullptr);
+
+  const double mean_k = sum_k / kNumCorners;
+  track.output = track.pose.valid && mean_k > p.output_min_mean_confidence;
+
+  // Reprojected keypoints (what the prior renderer draws); without a pose, the
+  // filtered corners and the box centre.
+  bool reprojected = false;
+  if (track.pose.valid)
+    reprojected = projectCuboid(camera, track.pose.T_camera_object, track.dimensions_rel, &track.reprojected_px);
+  if (!reprojected) {
+    track.reprojected_px[0] = track.center_px;
+    for (int i = 0; i < kNumCorners; ++i) track.reprojected_px[i + 1] = track.corner_px[i];
+  }
+}
+
+CuboidPose solveDetection(const Detection& detection, const CameraIntrinsics& camera, const CoreParams& params) {
+  CornerMask use;
+  use.fill(true);
+  return CuboidPnP(params).solve(detection.corner_px, detection.corner_sigma_px, use, detection.dimensions_rel,
+                                 camera);
+}
+
+}  // namespace centerpose_track
