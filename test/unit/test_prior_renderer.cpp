@@ -1,0 +1,121 @@
+// PriorRenderer (SPEC section 5): blob peaks carry the track score and corner
+// confidence, blob radii follow the CornerNet radius of the box in input pixels.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "centerpose_track/core/prior_renderer.h"
+
+using namespace centerpose_track;
+
+namespace {
+
+// SPEC section 5 / docs/head_targets.md step 4, written out independently.
+int specRadius(double h, double w) {
+  h = std::ceil(h);
+  w = std::ceil(w);
+  const double m = 0.7;
+  const double r1 = ((h + w) + std::sqrt((h + w) * (h + w) - 4 * w * h * (1 - m) / (1 + m))) / 2;
+  const double r2 = (2 * (h + w) + std::sqrt(4 * (h + w) * (h + w) - 16 * (1 - m) * w * h)) / 2;
+  const double r3 = (-2 * m * (h + w) + std::sqrt(4 * m * m * (h + w) * (h + w) - 16 * m * (m - 1) * w * h)) / 2;
+  return std::max(0, int(std::floor(std::min({r1, r2, r3}))));
+}
+
+Track makeTrack(double score, const Eigen::Vector4d& box_px) {
+  Track t;
+  t.score = score;
+  t.box_px = box_px;
+  t.center_px = 0.5 * (box_px.head<2>() + box_px.tail<2>());
+  for (int i = 0; i < kNumCorners; ++i) {
+    const auto& s = kKeypointSigns[i + 1];
+    t.corner_px[i] = Eigen::Vector2d(s[0] < 0 ? box_px[0] : box_px[2], s[1] < 0 ? box_px[3] : box_px[1]);
+    if (s[2] < 0) t.corner_px[i] = t.center_px + 0.5 * (t.corner_px[i] - t.center_px);
+    t.corner_confidence[i] = 0.3 + 0.08 * i;
+  }
+  return t;
+}
+
+float at(const HeadTensor& t, int c, const Eigen::Vector2d& input_px) {
+  return t.at(c, int(std::floor(input_px.y())), int(std::floor(input_px.x())));
+}
+
+}  // namespace
+
+TEST(PriorRendererTest, PeaksAreTrackScoreAndCornerConfidence) {
+  const Letterbox L(640, 480, 512);
+  const Track t = makeTrack(0.83, Eigen::Vector4d(100, 120, 300, 280));
+  const PriorHeatmaps prior = PriorRenderer(CoreParams()).render({t}, L);
+  ASSERT_EQ(prior.pre_hm.channels, 1);
+  ASSERT_EQ(prior.pre_hm.height, 512);
+  ASSERT_EQ(prior.pre_hm_hp.channels, 8);
+  ASSERT_EQ(prior.pre_hm_hp.width, 512);
+  EXPECT_FLOAT_EQ(at(prior.pre_hm, 0, L.imageToInput(t.center_px)), 0.83f);
+  EXPECT_FLOAT_EQ(*std::max_element(prior.pre_hm.data.begin(), prior.pre_hm.data.end()), 0.83f);
+  for (int j = 0; j < kNumCorners; ++j) {
+    // The pose is not valid: corners come from corner_px.
+    EXPECT_FLOAT_EQ(at(prior.pre_hm_hp, j, L.imageToInput(t.corner_px[j])), float(t.corner_confidence[j]));
+    const float* plane = prior.pre_hm_hp.channel(j);
+    EXPECT_FLOAT_EQ(*std::max_element(plane, plane + 512 * 512), float(t.corner_confidence[j]));
+  }
+}
+
+TEST(PriorRendererTest, RadiusIsTheCornerNetRadiusOfTheBoxInInputPixels) {
+  for (int input : {512, 256}) {
+    const Letterbox L(640, 480, input);
+    const Track t = makeTrack(1.0, Eigen::Vector4d(200, 100, 380, 340));
+    const PriorHeatmaps prior = PriorRenderer(CoreParams()).render({t}, L);
+    const double scale = L.inputPerImagePx();
+    const int r = specRadius(240 * scale, 180 * scale);
+    ASSERT_GT(r, 2);
+    const Eigen::Vector2d c = L.imageToInput(t.center_px);
+    const int cx = int(std::floor(c.x())), cy = int(std::floor(c.y()));
+    const double s = (2 * r + 1) / 6.0;
+    EXPECT_NEAR(prior.pre_hm.at(0, cy, cx + r), std::exp(-r * r / (2 * s * s)), 1e-6) << input;
+    EXPECT_NEAR(prior.pre_hm.at(0, cy - 1, cx - 2), std::exp(-5.0 / (2 * s * s)), 1e-6) << input;
+    EXPECT_EQ(prior.pre_hm.at(0, cy, cx + r + 1), 0.0f) << input;
+    EXPECT_EQ(prior.pre_hm.at(0, cy - r - 1, cx), 0.0f) << input;
+  }
+}
+
+TEST(PriorRendererTest, DrawsOnlyTracksAboveTheMinimumScore) {
+  const Letterbox L(640, 480, 256);
+  const PriorHeatmaps prior =
+      PriorRenderer(CoreParams()).render({makeTrack(0.09, Eigen::Vector4d(100, 100, 200, 200))}, L);
+  EXPECT_EQ(*std::max_element(prior.pre_hm.data.begin(), prior.pre_hm.data.end()), 0.0f);
+  EXPECT_EQ(*std::max_element(prior.pre_hm_hp.data.begin(), prior.pre_hm_hp.data.end()), 0.0f);
+}
+
+TEST(PriorRendererTest, UsesReprojectedCornersWhenThePoseIsValid) {
+  const Letterbox L(640, 480, 512);
+  Track t = makeTrack(0.9, Eigen::Vector4d(100, 100, 300, 300));
+  t.pose.valid = true;
+  for (int i = 1; i <= 8; ++i) t.reprojected_px[i] = t.corner_px[i - 1] + Eigen::Vector2d(20, -15);
+  const PriorHeatmaps prior = PriorRenderer(CoreParams()).render({t}, L);
+  for (int j = 0; j < kNumCorners; ++j) {
+    EXPECT_FLOAT_EQ(at(prior.pre_hm_hp, j, L.imageToInput(t.reprojected_px[j + 1])), float(t.corner_confidence[j]));
+    EXPECT_LT(at(prior.pre_hm_hp, j, L.imageToInput(t.corner_px[j])), float(t.corner_confidence[j]));
+  }
+}
+
+TEST(PriorRendererTest, OverlappingTracksCombineByMaxAndBuffersAreReused) {
+  const Letterbox L(640, 480, 512);
+  const Track a = makeTrack(0.5, Eigen::Vector4d(100, 100, 300, 300));
+  Track b = makeTrack(1.7, Eigen::Vector4d(110, 100, 310, 300));  // score clamped to 1
+  const PriorRenderer renderer{CoreParams()};
+  PriorHeatmaps prior;
+  renderer.render({a, b}, L, &prior);
+  const float* data_before = prior.pre_hm.data.data();
+  EXPECT_FLOAT_EQ(*std::max_element(prior.pre_hm.data.begin(), prior.pre_hm.data.end()), 1.0f);
+  EXPECT_FLOAT_EQ(at(prior.pre_hm, 0, L.imageToInput(a.center_px)),
+                  std::max(0.5f, at(renderer.render({b}, L).pre_hm, 0, L.imageToInput(a.center_px))));
+  // Rendering nothing into the same buffers clears them, without reallocating.
+  renderer.render({}, L, &prior);
+  EXPECT_EQ(prior.pre_hm.data.data(), data_before);
+  EXPECT_EQ(*std::max_element(prior.pre_hm.data.begin(), prior.pre_hm.data.end()), 0.0f);
+  // Non-finite positions draw nothing and do not crash.
+  b.box_px[0] = NAN;
+  b.corner_px[2] = Eigen::Vector2d(INFINITY, 3.0);
+  renderer.render({b}, L, &prior);
+  for (float v : prior.pre_hm_hp.data) ASSERT_TRUE(std::isfinite(v) && v >= 0.0f && v <= 1.0f);
+}
