@@ -87,31 +87,28 @@ def parity_check(net, onnx_path, input_size, seed=0, threads=2):
     return {n: float(np.abs(got[n] - ref[n].numpy()).max()) for n in wrapper.names}
 
 
-def description_yaml(name, category, input_size, onnx_file, head_channels, preset=""):
-    """The model description for the C++ OnnxNetwork loader (format in training/README.md)."""
+def description_yaml(name, category, input_size, head_channels, preset=""):
+    """The model description read by the C++ loadModelDescription (model_description.h;
+    format in training/README.md). The ONNX file is <stem>.onnx beside <stem>.yaml."""
     def seq(values):
-        return "[ " + ", ".join(repr(float(v)) for v in values) + " ]"
+        return "[" + ", ".join(repr(float(v)) for v in values) + "]"
     lines = [
         "%YAML:1.0", "---",
-        f'name: "{name}"',
-        f'category: "{category}"',
-        f'onnx: "{onnx_file}"',
-        f'backbone: "{preset}"',
+        "# Written by centerpose_track_training.export" + (f" (backbone {preset})" if preset else "") + ".",
+        f"name: {name}",
+        f"category: {category}",
+        "architecture: centerpose_track",
         f"input_size: {int(input_size)}",
-        f"output_size: {int(input_size) // M.OUTPUT_STRIDE}",
         f"output_stride: {M.OUTPUT_STRIDE}",
-        'channel_order: "BGR"',
-        "pixel_scale: 0.00392156862745098",
         f"mean: {seq(MEAN_BGR)}",
         f"std: {seq(STD_BGR)}",
-        "inputs:",
+        "channel_order: bgr",
+        "heatmaps_activated: 1",
+        f"uncertainty_lambda: {UNCERTAINTY_LAMBDA}",
+        "inputs: [" + ", ".join(M.INPUT_NAMES) + "]",
+        "outputs: {" + ", ".join(f"{n}: {int(c)}" for n, c in head_channels.items()) + "}",
+        "",
     ]
-    for n in M.INPUT_NAMES:
-        lines.append(f'   - {{ name: "{n}", channels: {M.INPUT_CHANNELS[n]} }}')
-    lines.append("outputs:")
-    for n, c in head_channels.items():
-        lines.append(f'   - {{ name: "{n}", channels: {int(c)} }}')
-    lines += ["heatmaps_activated: 1", f"uncertainty_lambda: {UNCERTAINTY_LAMBDA}", "tracking: 1", ""]
     return "\n".join(lines)
 
 
@@ -121,7 +118,7 @@ def export_model(net, out_dir, name, category, input_size, opset=DEFAULT_OPSET, 
     onnx_path = os.path.join(out_dir, name + ".onnx")
     export_onnx(net, onnx_path, input_size, opset)
     with open(os.path.join(out_dir, name + ".yaml"), "w") as f:
-        f.write(description_yaml(name, category, input_size, name + ".onnx", net.head_channels,
+        f.write(description_yaml(name, category, input_size, net.head_channels,
                                  net.preset if isinstance(net.preset, str) else "custom"))
     if not check:
         return None

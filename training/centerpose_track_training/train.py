@@ -29,8 +29,8 @@ def parse_args(argv=None):
     p.add_argument("--category", default="box")
     p.add_argument("--backbone", default="small", choices=sorted(M.PRESETS))
     p.add_argument("--input-size", type=int, default=256)
-    p.add_argument("--steps", type=int, default=6000)
-    p.add_argument("--batch-size", type=int, default=12)
+    p.add_argument("--steps", type=int, default=5000)
+    p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--lr", type=float, default=5e-4, help="Adam learning rate after warm-up")
     p.add_argument("--warmup", type=int, default=200, help="linear warm-up steps")
     p.add_argument("--lr-drops", type=float, nargs="*", default=[0.6, 0.85],

@@ -69,19 +69,22 @@ class ExportTest(unittest.TestCase):
         fs = cv2.FileStorage(os.path.join(self.tmp.name, "tiny_test.yaml"), cv2.FILE_STORAGE_READ)
         self.assertTrue(fs.isOpened())
         self.assertEqual(fs.getNode("name").string(), "tiny_test")
-        self.assertEqual(fs.getNode("onnx").string(), "tiny_test.onnx")
+        self.assertEqual(fs.getNode("architecture").string(), "centerpose_track")
+        self.assertTrue(fs.getNode("input_size").isInt())
         self.assertEqual(int(fs.getNode("input_size").real()), 64)
         self.assertEqual(int(fs.getNode("output_stride").real()), 4)
         self.assertAlmostEqual(fs.getNode("std").at(2).real(), 0.278)
-        self.assertEqual(fs.getNode("channel_order").string(), "BGR")
+        self.assertEqual(fs.getNode("channel_order").string(), "bgr")
+        self.assertTrue(fs.getNode("heatmaps_activated").isInt())
         self.assertEqual(int(fs.getNode("heatmaps_activated").real()), 1)
         self.assertAlmostEqual(fs.getNode("uncertainty_lambda").real(), 0.25)
         outs = fs.getNode("outputs")
-        got = {outs.at(i).getNode("name").string(): int(outs.at(i).getNode("channels").real())
-               for i in range(outs.size())}
+        self.assertTrue(outs.isMap())
+        got = {k: int(outs.getNode(k).real()) for k in outs.keys()}
         self.assertEqual(got, M.HEADS)
+        self.assertEqual(list(outs.keys()), list(M.HEADS))
         ins = fs.getNode("inputs")
-        self.assertEqual([ins.at(i).getNode("name").string() for i in range(ins.size())], list(M.INPUT_NAMES))
+        self.assertEqual([ins.at(i).string() for i in range(ins.size())], list(M.INPUT_NAMES))
 
 
 if __name__ == "__main__":

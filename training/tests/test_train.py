@@ -36,6 +36,33 @@ class TrainSmokeTest(unittest.TestCase):
             self.assertEqual(ckpt["step"], 23)
             self.assertEqual(len(ckpt["history"]), 23)
 
+    def test_missing_data_is_rendered_with_the_renderer_cli(self):
+        with tempfile.TemporaryDirectory() as d:
+            fake = os.path.join(d, "render_sequences")
+            log = os.path.join(d, "argv.txt")
+            pkg = os.path.join(os.path.dirname(__file__), "..")
+            with open(fake, "w") as f:  # stands in for the C++ binary: same flags
+                f.write(f"""#!{sys.executable}
+import argparse, sys
+sys.path.insert(0, {pkg!r})
+open({log!r}, "w").write(" ".join(sys.argv[1:]))
+p = argparse.ArgumentParser()
+for k in ("output", "sequences", "frames", "width", "height", "seed", "objects"):
+    p.add_argument("--" + k)
+a = p.parse_args()
+from centerpose_track_training import synthetic
+synthetic.write_dataset(a.output, int(a.sequences), int(a.frames), int(a.width), int(a.height), int(a.seed))
+""")
+            os.chmod(fake, 0o755)
+            data = os.path.join(d, "data")
+            a = TR.parse_args(["--data", data, "--renderer", fake, "--render-sequences", "2", "--render-frames", "3",
+                               "--render-width", "64", "--render-height", "48", "--render-seed", "9"])
+            TR.ensure_data(a)
+            self.assertEqual(len(TR.list_sequences(data)), 2)
+            self.assertFalse(os.path.exists(data + ".partial"))
+            self.assertEqual(open(log).read(), f"--output {data}.partial --sequences 2 --frames 3 --width 64 "
+                             "--height 48 --seed 9 --objects 2")
+
 
 if __name__ == "__main__":
     unittest.main()
