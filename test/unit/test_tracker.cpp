@@ -1,0 +1,499 @@
+// Association (SPEC 4.3) and the Tracker (SPEC 4) on simulated detections:
+// projected ground-truth cuboids plus noise, no network.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <random>
+#include <set>
+#include <tuple>
+#include <vector>
+
+#include "centerpose_track/core/association.h"
+#include "centerpose_track/core/tracker.h"
+
+using namespace centerpose_track;
+
+namespace {
+
+CameraIntrinsics testCamera() {
+  CameraIntrinsics cam;
+  cam.width = 640;
+  cam.height = 480;
+  cam.fx = cam.fy = 500;
+  cam.cx = 320;
+  cam.cy = 240;
+  return cam;
+}
+
+// Upright object (object y up = camera -y) seen slightly from above, turned by yaw.
+Eigen::Isometry3d uprightPose(const Eigen::Vector3d& t, double yaw) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = (Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()) *
+                Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()))
+                   .toRotationMatrix();
+  T.translation() = t;
+  return T;
+}
+
+struct SimObject {
+  int class_id = 0;
+  Eigen::Vector3d dims_rel{1, 1, 1};
+  std::function<Eigen::Isometry3d(int)> pose;
+  std::function<bool(int)> visible = [](int) { return true; };
+};
+
+struct Noise {
+  double corner_px = 1.5;
+  double tracking_px = 0.5;
+  double dims = 0.03;
+};
+
+// The corners of `T` and their 2D box, clipped to the image as the decoder's is.
+void projectBox(const CameraIntrinsics& cam, const Eigen::Isometry3d& T, const Eigen::Vector3d& dims,
+                CornerArray* corners, Eigen::Vector2d* center, Eigen::Vector4d* box) {
+  Keypoints2d kp;
+  projectCuboid(cam, T, dims, &kp);
+  Eigen::Vector2d lo = kp[1], hi = kp[1];
+  for (int i = 0; i < kNumCorners; ++i) {
+    (*corners)[i] = kp[i + 1];
+    lo = lo.cwiseMin(kp[i + 1]);
+    hi = hi.cwiseMax(kp[i + 1]);
+  }
+  const Eigen::Vector2d image_max(cam.width - 1, cam.height - 1);
+  lo = lo.cwiseMax(Eigen::Vector2d::Zero()).cwiseMin(image_max);
+  hi = hi.cwiseMax(Eigen::Vector2d::Zero()).cwiseMin(image_max);
+  *box << lo.x(), lo.y(), hi.x(), hi.y();
+  *center = 0.5 * (lo + hi);
+}
+
+Detection simulateDetection(const CameraIntrinsics& cam, const SimObject& object, int frame, const Noise& noise,
+                            bool with_tracking, std::mt19937& rng) {
+  std::normal_distribution<double> n01(0.0, 1.0);
+  auto jitter = [&](double s) { return Eigen::Vector2d(s * n01(rng), s * n01(rng)); };
+  Detection d;
+  d.class_id = object.class_id;
+  d.score = 0.9;
+  CornerArray truth;
+  Eigen::Vector2d center;
+  projectBox(cam, object.pose(frame), object.dims_rel, &truth, &center, &d.box_px);
+  for (int i = 0; i < kNumCorners; ++i) {
+    d.corner_px[i] = truth[i] + jitter(noise.corner_px);
+    d.corner_sigma_px[i] = Eigen::Vector2d::Constant(noise.corner_px);
+  }
+  d.center_px = center + jitter(noise.tracking_px);
+  d.dimensions_rel = object.dims_rel + Eigen::Vector3d(noise.dims * n01(rng), 0.0, noise.dims * n01(rng));
+  d.dimensions_sigma = Eigen::Vector3d::Constant(noise.dims);
+  d.has_uncertainty = true;
+  if (with_tracking) {
+    CornerArray previous;
+    Eigen::Vector2d previous_center;
+    Eigen::Vector4d previous_box;
+    projectBox(cam, object.pose(frame - 1), object.dims_rel, &previous, &previous_center, &previous_box);
+    d.has_tracking = true;
+    d.tracking_px = previous_center - center + jitter(noise.tracking_px);
+    for (int i = 0; i < kNumCorners; ++i) d.tracking_hp_px[i] = previous[i] - truth[i] + jitter(1.0);
+  }
+  return d;
+}
+
+bool trackIsFinite(const Track& t) {
+  bool ok = t.center_px.allFinite() && t.box_px.allFinite() && t.dimensions_rel.allFinite() &&
+            std::isfinite(t.score);
+  for (int i = 0; i < kNumCorners; ++i)
+    ok = ok && t.corner_px[i].allFinite() && t.corner_sigma_px[i].allFinite() && std::isfinite(t.corner_confidence[i]);
+  if (t.pose.valid)
+    ok = ok && t.pose.T_camera_object.matrix().allFinite() && t.pose.covariance.allFinite() &&
+         std::isfinite(t.pose.reprojection_error_px);
+  for (const auto& p : t.reprojected_px) ok = ok && p.allFinite();
+  return ok;
+}
+
+// Three objects over 300 frames: A and B cross each other in the image (boxes
+// overlapping, A in front), C is static and leaves twice: for 3 frames (at most
+// max_age) and for max_age + 6 frames.
+std::vector<SimObject> crossingScene(int max_age, int* long_gap_start, int* long_gap_end) {
+  std::vector<SimObject> objects(3);
+  objects[0].dims_rel = Eigen::Vector3d(0.8, 1.0, 0.6);
+  objects[0].pose = [](int f) { return uprightPose(Eigen::Vector3d(-2.0 + 4.0 * f / 300.0, 0.05, 5.0), 0.4 + 0.002 * f); };
+  objects[1].dims_rel = Eigen::Vector3d(1.2, 1.0, 0.9);
+  objects[1].pose = [](int f) { return uprightPose(Eigen::Vector3d(2.6 - 5.2 * f / 300.0, 0.45, 7.0), -0.3); };
+  objects[2].dims_rel = Eigen::Vector3d(0.5, 1.0, 0.5);
+  objects[2].pose = [](int) { return uprightPose(Eigen::Vector3d(-1.4, -0.9, 6.0), 0.8); };
+  *long_gap_start = 100;
+  *long_gap_end = 100 + max_age + 6;
+  const int a = *long_gap_start, b = *long_gap_end;
+  objects[2].visible = [a, b](int f) { return !(f >= a && f < b) && !(f >= 200 && f < 203); };
+  return objects;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+// Association
+// ---------------------------------------------------------------------------
+
+TEST(AssociationTest, CostIsSquaredDistanceOfBackProjectedCentre) {
+  AssociationTrack track;
+  track.center_px = Eigen::Vector2d(100, 100);
+  track.box_area_px2 = 400;
+  Detection d;
+  d.center_px = Eigen::Vector2d(110, 95);
+  d.box_px << 90, 80, 130, 110;  // area 1200
+  d.has_tracking = true;
+  d.tracking_px = Eigen::Vector2d(-7, 1);  // previous = (103, 96)
+  EXPECT_NEAR(associationCost(track, d), 9.0 + 16.0, 1e-12);
+  // Beyond the track's box area (400) even though inside the detection's.
+  d.tracking_px = Eigen::Vector2d(15, 0);  // previous = (125, 95): cost 650
+  EXPECT_EQ(associationCost(track, d), kInvalidAssociationCost);
+  track.box_area_px2 = 1e6;
+  EXPECT_NEAR(associationCost(track, d), 650.0, 1e-12);
+  // Beyond the detection's box area.
+  d.box_px << 100, 100, 120, 120;  // area 400
+  EXPECT_EQ(associationCost(track, d), kInvalidAssociationCost);
+}
+
+TEST(AssociationTest, ClassesMustAgreeAndNaNIsInvalid) {
+  AssociationTrack track;
+  track.center_px = Eigen::Vector2d(50, 50);
+  track.box_area_px2 = 1e4;
+  Detection d;
+  d.center_px = Eigen::Vector2d(52, 50);
+  d.box_px << 0, 0, 100, 100;
+  EXPECT_NEAR(associationCost(track, d), 4.0, 1e-12);
+  d.class_id = 1;
+  EXPECT_EQ(associationCost(track, d), kInvalidAssociationCost);
+  d.class_id = 0;
+  d.center_px.x() = std::nan("");
+  EXPECT_EQ(associationCost(track, d), kInvalidAssociationCost);
+}
+
+TEST(AssociationTest, WithoutTrackingHeadsComparesWithTheTracksMotion) {
+  AssociationTrack track;
+  track.center_px = Eigen::Vector2d(50, 50);
+  track.velocity_px = Eigen::Vector2d(5, 0);
+  track.box_area_px2 = 1e4;
+  Detection d;
+  d.center_px = Eigen::Vector2d(56, 50);
+  d.box_px << 0, 0, 100, 100;
+  EXPECT_NEAR(associationCost(track, d), 1.0, 1e-12);
+}
+
+TEST(AssociationTest, GreedyServesDetectionsInScoreOrder) {
+  // Detection 1 (higher score) takes track 0 although detection 0 is nearer.
+  Eigen::MatrixXd cost(2, 2);
+  cost << 1.0, 4.0,  //
+      kInvalidAssociationCost, 9.0;
+  const AssociationResult r = greedyAssignment(cost, {0.5, 0.9});
+  ASSERT_EQ(r.matches.size(), 1u);
+  EXPECT_EQ(r.matches[0], std::make_pair(0, 1));
+  EXPECT_EQ(r.unmatched_tracks, std::vector<int>{1});
+  EXPECT_EQ(r.unmatched_detections, std::vector<int>{0});
+  // Hungarian matches both: (0, 0) and (1, 1).
+  const AssociationResult h = hungarianAssignment(cost);
+  ASSERT_EQ(h.matches.size(), 2u);
+  EXPECT_TRUE(h.unmatched_tracks.empty() && h.unmatched_detections.empty());
+}
+
+TEST(AssociationTest, HungarianEqualsBruteForceOnRandomMatrices) {
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> value(0.0, 10.0);
+  for (int trial = 0; trial < 300; ++trial) {
+    const int rows = 1 + trial % 6, cols = 1 + (trial / 6) % 6;
+    Eigen::MatrixXd cost(rows, cols);
+    for (int i = 0; i < cost.size(); ++i) cost.data()[i] = value(rng);
+    const std::vector<int> assignment = hungarian(cost);
+    ASSERT_EQ(int(assignment.size()), rows);
+    double total = 0.0;
+    std::set<int> cols_used;
+    int assigned = 0;
+    for (int r = 0; r < rows; ++r) {
+      if (assignment[r] < 0) continue;
+      total += cost(r, assignment[r]);
+      cols_used.insert(assignment[r]);
+      ++assigned;
+    }
+    ASSERT_EQ(int(cols_used.size()), assigned);  // injective
+    ASSERT_EQ(assigned, std::min(rows, cols));
+    // Brute force over the permutations of the longer side.
+    const bool transpose = rows > cols;
+    const Eigen::MatrixXd c = transpose ? Eigen::MatrixXd(cost.transpose()) : cost;
+    std::vector<int> perm(c.cols());
+    std::iota(perm.begin(), perm.end(), 0);
+    double best = std::numeric_limits<double>::infinity();
+    do {
+      double sum = 0.0;
+      for (int r = 0; r < c.rows(); ++r) sum += c(r, perm[r]);
+      best = std::min(best, sum);
+    } while (std::next_permutation(perm.begin(), perm.end()));
+    EXPECT_NEAR(total, best, 1e-9) << rows << "x" << cols;
+  }
+}
+
+TEST(AssociationTest, HungarianAssignmentMatchesMostValidPairsThenLeastCost) {
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> value(0.0, 10.0), u(0.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int rows = 1 + trial % 5, cols = 1 + (trial / 5) % 5;
+    Eigen::MatrixXd cost(rows, cols);
+    for (int i = 0; i < cost.size(); ++i) cost.data()[i] = u(rng) < 0.4 ? kInvalidAssociationCost : value(rng);
+    const AssociationResult r = hungarianAssignment(cost);
+    double total = 0.0;
+    for (const auto& m : r.matches) {
+      ASSERT_TRUE(std::isfinite(cost(m.first, m.second)));
+      total += cost(m.first, m.second);
+    }
+    EXPECT_EQ(r.matches.size() + r.unmatched_tracks.size(), size_t(rows));
+    EXPECT_EQ(r.matches.size() + r.unmatched_detections.size(), size_t(cols));
+    // Brute force over partial matchings: each row picks a column or none.
+    int best_count = -1;
+    double best_cost = 0.0;
+    std::vector<int> pick(rows, -1);
+    std::function<void(int, std::vector<bool>&, int, double)> search = [&](int row, std::vector<bool>& used, int count,
+                                                                           double sum) {
+      if (row == rows) {
+        if (count > best_count || (count == best_count && sum < best_cost)) {
+          best_count = count;
+          best_cost = sum;
+        }
+        return;
+      }
+      search(row + 1, used, count, sum);
+      for (int c = 0; c < cols; ++c)
+        if (!used[c] && std::isfinite(cost(row, c))) {
+          used[c] = true;
+          search(row + 1, used, count + 1, sum + cost(row, c));
+          used[c] = false;
+        }
+    };
+    std::vector<bool> used(cols, false);
+    search(0, used, 0, 0.0);
+    EXPECT_EQ(int(r.matches.size()), best_count);
+    EXPECT_NEAR(total, best_cost, 1e-9);
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Tracker
+// ---------------------------------------------------------------------------
+
+class TrackerSequenceTest : public ::testing::TestWithParam<std::tuple<AssociationMethod, bool>> {};
+
+TEST_P(TrackerSequenceTest, IdsNeverSwapAndReturningObjectGetsNewId) {
+  CoreParams params;
+  params.association = std::get<0>(GetParam());
+  const bool with_tracking = std::get<1>(GetParam());
+  const CameraIntrinsics cam = testCamera();
+  int gap_start = 0, gap_end = 0;
+  const std::vector<SimObject> objects = crossingScene(params.max_age, &gap_start, &gap_end);
+  Tracker tracker(params);
+  std::mt19937 rng(99);
+  std::map<int, int> object_of_id;  // track id -> simulated object
+  std::map<int, std::set<int>> ids_of_object;
+  int max_id_seen = 0;
+  double sq_translation_error = 0.0;
+  int n_pose = 0;
+  bool overlapped = false;
+  for (int frame = 1; frame <= 300; ++frame) {
+    std::vector<Detection> detections;
+    std::vector<int> source;
+    for (size_t k = 0; k < objects.size(); ++k)
+      if (objects[k].visible(frame)) {
+        detections.push_back(simulateDetection(cam, objects[k], frame, Noise(), with_tracking, rng));
+        source.push_back(int(k));
+      }
+    // The crossing really happens: A's and B's boxes overlap at some frame.
+    const Eigen::Vector4d& ba = detections[0].box_px;
+    const Eigen::Vector4d& bb = detections[1].box_px;
+    overlapped |= ba[0] < bb[2] && bb[0] < ba[2] && ba[1] < bb[3] && bb[1] < ba[3] &&
+                  (detections[0].center_px - detections[1].center_px).norm() < 40.0;
+    const std::vector<Track>& tracks = tracker.step(detections, cam);
+    for (const Track& t : tracks) {
+      ASSERT_TRUE(trackIsFinite(t)) << "frame " << frame << " id " << t.id;
+      if (t.consecutive_misses > 0) continue;
+      // The object this matched track sits on: nearest true centre.
+      int nearest = -1;
+      double nearest_d = 1e18;
+      for (size_t k = 0; k < detections.size(); ++k) {
+        const double dist = (detections[k].center_px - t.center_px).norm();
+        if (dist < nearest_d) {
+          nearest_d = dist;
+          nearest = source[k];
+        }
+      }
+      ASSERT_GE(nearest, 0);
+      auto it = object_of_id.find(t.id);
+      if (it == object_of_id.end()) {
+        EXPECT_GT(t.id, max_id_seen) << "ids must strictly increase";
+        max_id_seen = std::max(max_id_seen, t.id);
+        object_of_id[t.id] = nearest;
+        ids_of_object[nearest].insert(t.id);
+      } else {
+        EXPECT_EQ(it->second, nearest) << "id " << t.id << " swapped at frame " << frame;
+      }
+      if (t.output && frame > 10) {
+        sq_translation_error +=
+            (t.pose.T_camera_object.translation() - objects[nearest].pose(frame).translation()).squaredNorm();
+        ++n_pose;
+      }
+    }
+  }
+  EXPECT_TRUE(overlapped);
+  EXPECT_EQ(ids_of_object[0].size(), 1u);
+  EXPECT_EQ(ids_of_object[1].size(), 1u);
+  // C: same id over the 3-frame gap, a new one after the long gap.
+  EXPECT_EQ(ids_of_object[2].size(), 2u);
+  ASSERT_GT(n_pose, 600);
+  EXPECT_LT(std::sqrt(sq_translation_error / n_pose), 0.1);  // height units, at 5-7 units away
+}
+
+INSTANTIATE_TEST_SUITE_P(Association, TrackerSequenceTest,
+                         ::testing::Values(std::make_tuple(AssociationMethod::kGreedy, true),
+                                           std::make_tuple(AssociationMethod::kHungarian, true),
+                                           std::make_tuple(AssociationMethod::kGreedy, false)));
+
+TEST(TrackerTest, DeadTrackIsRemovedAfterMaxAgeMisses) {
+  CoreParams params;
+  const CameraIntrinsics cam = testCamera();
+  int a, b;
+  const SimObject object = crossingScene(params.max_age, &a, &b)[2];
+  Tracker tracker(params);
+  std::mt19937 rng(1);
+  for (int f = 1; f <= 5; ++f) tracker.step({simulateDetection(cam, object, f, Noise(), true, rng)}, cam);
+  ASSERT_EQ(tracker.tracks().size(), 1u);
+  EXPECT_EQ(tracker.tracks()[0].state, TrackState::kConfirmed);
+  for (int miss = 1; miss <= params.max_age; ++miss) {
+    tracker.step({}, cam);
+    ASSERT_EQ(tracker.tracks().size(), 1u) << "miss " << miss;
+    EXPECT_EQ(tracker.tracks()[0].state, TrackState::kCoasting);
+    EXPECT_EQ(tracker.tracks()[0].consecutive_misses, miss);
+  }
+  tracker.step({}, cam);
+  EXPECT_TRUE(tracker.tracks().empty());
+}
+
+TEST(TrackerTest, FilteringReducesCornerJitterOnStaticObject) {
+  const CameraIntrinsics cam = testCamera();
+  int a, b;
+  SimObject object = crossingScene(5, &a, &b)[0];
+  object.pose = [](int) { return uprightPose(Eigen::Vector3d(0.2, 0.1, 5.0), 0.5); };
+  for (bool filtered : {true, false}) {
+    CoreParams params;
+    params.use_kalman_filter = params.use_dimension_filter = filtered;
+    // Q = I (the reference) follows 1.5 px noise closely (jitter only x0.77);
+    // a static object wants a small process noise.
+    params.process_noise_px2 = 0.005;
+    Tracker tracker(params);
+    std::mt19937 rng(8);
+    CornerArray truth;
+    Eigen::Vector2d c;
+    Eigen::Vector4d box;
+    projectBox(cam, object.pose(0), object.dims_rel, &truth, &c, &box);
+    double sq = 0.0;
+    int n = 0;
+    for (int f = 1; f <= 120; ++f) {
+      const Detection d = simulateDetection(cam, object, f, Noise(), true, rng);
+      const std::vector<Track>& tracks = tracker.step({d}, cam);
+      ASSERT_EQ(tracks.size(), 1u);
+      if (!filtered) {
+        for (int i = 0; i < kNumCorners; ++i) EXPECT_EQ(tracks[0].corner_px[i], d.corner_px[i]);
+        EXPECT_EQ(tracks[0].dimensions_rel, d.dimensions_rel);
+      }
+      if (f > 20)
+        for (int i = 0; i < kNumCorners; ++i, ++n) sq += (tracks[0].corner_px[i] - truth[i]).squaredNorm();
+    }
+    const double rms = std::sqrt(sq / n);
+    const double raw_rms = std::sqrt(2.0) * Noise().corner_px;
+    if (filtered) EXPECT_LT(rms, 0.5 * raw_rms);
+    else EXPECT_NEAR(rms, raw_rms, 0.2 * raw_rms);
+  }
+}
+
+TEST(TrackerTest, NonFiniteDetectionsNeverGiveNonFiniteTracks) {
+  const CameraIntrinsics cam = testCamera();
+  int a, b;
+  const std::vector<SimObject> objects = crossingScene(5, &a, &b);
+  Tracker tracker{CoreParams()};
+  std::mt19937 rng(17);
+  std::uniform_int_distribution<int> pick(0, 7);
+  const double nan = std::nan(""), inf = std::numeric_limits<double>::infinity();
+  for (int f = 1; f <= 100; ++f) {
+    std::vector<Detection> detections;
+    for (const SimObject& o : objects) detections.push_back(simulateDetection(cam, o, f, Noise(), true, rng));
+    Detection& d = detections[f % 3];
+    switch (f % 7) {
+      case 0: d.corner_px[pick(rng)].x() = nan; break;
+      case 1: d.corner_sigma_px[pick(rng)].y() = inf; break;
+      case 2: d.tracking_hp_px[pick(rng)] = Eigen::Vector2d(nan, inf); break;
+      case 3: d.dimensions_rel.x() = nan; d.dimensions_sigma.z() = nan; break;
+      case 4: d.center_px.x() = nan; break;
+      case 5: for (auto& p : d.corner_px) p = Eigen::Vector2d(nan, nan); break;
+      default: d.tracking_px.y() = inf; d.score = nan; break;
+    }
+    for (const Track& t : tracker.step(detections, cam)) {
+      ASSERT_TRUE(trackIsFinite(t)) << "frame " << f << " id " << t.id;
+      EXPECT_TRUE(!t.output || t.pose.valid);
+    }
+  }
+  // A detection with nothing usable starts no output.
+  Detection empty = simulateDetection(cam, objects[0], 1, Noise(), false, rng);
+  for (auto& p : empty.corner_px) p = Eigen::Vector2d(nan, nan);
+  Tracker fresh{CoreParams()};
+  const std::vector<Track>& tracks = fresh.step({empty}, cam);
+  ASSERT_EQ(tracks.size(), 1u);
+  EXPECT_FALSE(tracks[0].output);
+  EXPECT_TRUE(trackIsFinite(tracks[0]));
+}
+
+TEST(TrackerTest, InitialisedTracksKeepTheirIdsAndPoses) {
+  const CameraIntrinsics cam = testCamera();
+  int a, b;
+  const std::vector<SimObject> objects = crossingScene(5, &a, &b);
+  Tracker tracker{CoreParams()};
+  std::vector<TrackInit> inits;
+  for (const SimObject& o : objects) {
+    TrackInit init;
+    init.T_camera_object = o.pose(0);
+    init.dimensions_rel = o.dims_rel;
+    inits.push_back(init);
+  }
+  tracker.initialise(inits, cam);
+  ASSERT_EQ(tracker.tracks().size(), 3u);
+  std::vector<int> ids;
+  for (size_t k = 0; k < 3; ++k) {
+    const Track& t = tracker.tracks()[k];
+    ids.push_back(t.id);
+    EXPECT_TRUE(t.output);
+    EXPECT_LT((t.pose.T_camera_object.translation() - objects[k].pose(0).translation()).norm(), 1e-6);
+  }
+  std::mt19937 rng(2);
+  for (int f = 1; f <= 30; ++f) {
+    std::vector<Detection> detections;
+    for (const SimObject& o : objects) detections.push_back(simulateDetection(cam, o, f, Noise(), true, rng));
+    tracker.step(detections, cam);
+  }
+  ASSERT_EQ(tracker.tracks().size(), 3u);
+  for (size_t k = 0; k < 3; ++k) EXPECT_EQ(tracker.tracks()[k].id, ids[k]);
+  // After reset, ids go on increasing.
+  tracker.reset();
+  tracker.step({simulateDetection(cam, objects[0], 31, Noise(), true, rng)}, cam);
+  ASSERT_EQ(tracker.tracks().size(), 1u);
+  EXPECT_GT(tracker.tracks()[0].id, *std::max_element(ids.begin(), ids.end()));
+}
+
+TEST(TrackerTest, SolveDetectionRecoversTheDetectionsPose) {
+  const CameraIntrinsics cam = testCamera();
+  int a, b;
+  const SimObject object = crossingScene(5, &a, &b)[1];
+  std::mt19937 rng(3);
+  Noise exact;
+  exact.corner_px = 1e-9;
+  exact.tracking_px = 0.0;
+  exact.dims = 0.0;
+  const Detection d = simulateDetection(cam, object, 50, exact, false, rng);
+  const CuboidPose pose = solveDetection(d, cam, CoreParams());
+  ASSERT_TRUE(pose.valid);
+  EXPECT_LT((pose.T_camera_object.translation() - object.pose(50).translation()).norm(), 1e-6);
+}
