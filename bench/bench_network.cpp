@@ -3,6 +3,7 @@
 // models/*.onnx (with its .yaml) at 1 and 2 threads.
 #include <benchmark/benchmark.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -21,7 +22,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The repository root: CPT_SOURCE_DIR if the build defines it, else the current directory.
+// The repository root: $CPT_SOURCE_DIR, else the build's CPT_SOURCE_DIR, else the
+// current directory (run it from the repository root).
 fs::path sourceDir() {
   const char* env = std::getenv("CPT_SOURCE_DIR");
   return env ? fs::path(env) : fs::path(CPT_SOURCE_DIR);

@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 
 #include "centerpose_track/core/model_description.h"
+#include "centerpose_track/core/onnx_graph_info.h"
 #include "centerpose_track/core/onnx_network.h"
 
 namespace centerpose_track {
@@ -329,6 +330,19 @@ TEST(OnnxNetworkTest, RejectsAPriorOfTheWrongSizeAndAWrongImage) {
     expectContains(e.what(), "pre_hm must be 1x64x64, got 1x32x32");
   }
   EXPECT_THROW(net->infer(cv::Mat(10, 10, CV_8UC1)), std::invalid_argument);
+}
+
+TEST(OnnxGraphInfoTest, ReadsInputAndOutputNamesAndShapes) {
+  OnnxGraphInfo info;
+  std::string error;
+  ASSERT_TRUE(readOnnxGraphInfo(kData + "tiny_cpt.onnx", &info, &error)) << error;
+  ASSERT_EQ(info.inputs.size(), 4u);  // weights are initializers, not inputs
+  EXPECT_EQ(info.inputs[1].name, "pre_img");
+  EXPECT_EQ(shapeToString(info.findInput("pre_hm_hp")->shape), "1x8x64x64");
+  ASSERT_EQ(info.outputs.size(), 11u);
+  EXPECT_EQ(info.outputs[8].name, "tracking_hp");  // ONNX order, not sorted
+  EXPECT_EQ(shapeToString(info.findOutput("hm")->shape), "1x1x16x16");
+  EXPECT_EQ(info.findInput("hm"), nullptr);
 }
 
 // ------------------------------------------------------------ load failures

@@ -47,6 +47,7 @@ int scrubNonFinite(HeadTensor* tensor, float replacement = 0.0f);
 // Logistic sigmoid in place.
 void sigmoidInPlace(HeadTensor* tensor);
 
+// Not thread-safe (it keeps the previous frame): one instance per image stream.
 class OnnxNetwork {
  public:
   // Loads and checks a model. On failure returns nullptr and sets *error to
