@@ -190,3 +190,38 @@ TEST(BoxIouTest, ClipPolygonKeepsInsidePartOnly) {
   EXPECT_TRUE(clipPolygonToHalfSpace(square, {1, 0, 0}, -0.5, 1e-12).empty());
   EXPECT_EQ(clipPolygonToHalfSpace(square, {1, 0, 0}, 5.0, 1e-12).size(), 4u);
 }
+
+TEST(BoxIouTest, GridBoxesWithSharedPlanesMatchAnalyticOverlap) {
+  // Boxes on an integer grid share many face planes (the hard case for
+  // clipping); a common random rotation leaves the overlap unchanged.
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> lo(0, 3), len(1, 3);
+  for (int trial = 0; trial < 200; ++trial) {
+    Eigen::Vector3d min_a, max_a, min_b, max_b;
+    for (int i = 0; i < 3; ++i) {
+      min_a[i] = lo(rng), max_a[i] = min_a[i] + len(rng);
+      min_b[i] = lo(rng), max_b[i] = min_b[i] + len(rng);
+    }
+    double inter = 1.0;
+    for (int i = 0; i < 3; ++i) inter *= std::max(0.0, std::min(max_a[i], max_b[i]) - std::max(min_a[i], min_b[i]));
+    const Eigen::Matrix3d R = trial % 2 ? randomRotation(&rng) : Eigen::Matrix3d::Identity();
+    const OrientedBox a = boxAt(R * (0.5 * (min_a + max_a)), max_a - min_a, R);
+    const OrientedBox b = boxAt(R * (0.5 * (min_b + max_b)), max_b - min_b, R);
+    EXPECT_NEAR(intersectionVolume(a, b), inter, 1e-8) << "trial " << trial;
+    EXPECT_NEAR(iou3d(a, b), inter / (a.volume() + b.volume() - inter), 1e-9) << "trial " << trial;
+  }
+}
+
+TEST(BoxIouTest, TinyPerturbationsChangeIouContinuously) {
+  const OrientedBox a = boxAt({0.1, 0.2, 0.3}, {0.4, 0.5, 0.6}, rotation(0.3, {1, 1, 1}));
+  for (double delta : {1e-12, 1e-10, 1e-8, 1e-6}) {
+    OrientedBox b = a;
+    b.pose = a.pose * Eigen::AngleAxisd(delta, Eigen::Vector3d(0.3, -1, 0.2).normalized());
+    b.pose.translation() += Eigen::Vector3d(delta, -delta, 0.5 * delta);
+    EXPECT_NEAR(iou3d(a, b), 1.0, 1e-4 * std::max(delta / 1e-6, 1e-3)) << delta;
+    // Shifted by half the width along x, plus the perturbation: 1/3 overlap.
+    OrientedBox c = b;
+    c.pose.translation() += a.pose.linear() * Eigen::Vector3d(0.2, 0, 0);
+    EXPECT_NEAR(iou3d(a, c), 1.0 / 3.0, 1e-5) << delta;
+  }
+}
