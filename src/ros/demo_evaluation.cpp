@@ -96,6 +96,7 @@ DemoSummary DemoEvaluation::summarise() const {
   s.mean_translation_error_m = mean(t_err);
   s.median_translation_error_m = median(t_err);
   s.mean_relative_translation_error = mean(t_rel);
+  s.median_relative_translation_error = median(t_rel);
   s.mean_rotation_error_deg = mean(r_err);
   s.median_rotation_error_deg = median(r_err);
   s.mean_corner_error_px = mean(c_err);
@@ -120,6 +121,7 @@ std::string DemoSummary::toText() const {
     << "mean_translation_error_m: " << mean_translation_error_m << "\n"
     << "median_translation_error_m: " << median_translation_error_m << "\n"
     << "mean_relative_translation_error: " << mean_relative_translation_error << "\n"
+    << "median_relative_translation_error: " << median_relative_translation_error << "\n"
     << "mean_rotation_error_deg: " << mean_rotation_error_deg << "\n"
     << "median_rotation_error_deg: " << median_rotation_error_deg << "\n"
     << "mean_corner_error_px: " << mean_corner_error_px << "\n";

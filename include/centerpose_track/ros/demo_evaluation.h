@@ -25,6 +25,7 @@ struct DemoSummary {
   double mean_translation_error_m = 0.0;
   double median_translation_error_m = 0.0;
   double mean_relative_translation_error = 0.0;  // |t error| / |t ground truth|
+  double median_relative_translation_error = 0.0;
   double mean_rotation_error_deg = 0.0;
   double median_rotation_error_deg = 0.0;
   double mean_corner_error_px = 0.0;  // reprojected corners vs ground-truth keypoints

@@ -1,0 +1,89 @@
+// rostest node beside a replay of the demo bag (scripts/make_demo_bag.sh)
+// through the tracker: >= 95 % of frames answered, every output stamped with an
+// image stamp, one track id per static object, pose error below stated bounds.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <mutex>
+
+#include <ros/ros.h>
+#include <sensor_msgs/Image.h>
+
+#include "centerpose_track/TrackedCuboidArray.h"
+#include "centerpose_track/ros/demo_evaluation.h"
+
+namespace {
+
+using centerpose_track::TrackedCuboidArray;
+
+TEST(DemoReplayTest, TracksTheDemoBagAgainstItsGroundTruth) {
+  ros::NodeHandle nh, pnh("~");
+  std::string bag, image_topic, output_topic, gt_topic;
+  double min_answered, min_matched, max_median_rel_translation, max_median_rotation_deg, idle_s;
+  std::string model;
+  pnh.param<std::string>("bag", bag, "");
+  pnh.param<std::string>("model", model, "");
+  pnh.param<std::string>("image_topic", image_topic, "/camera/image_raw");
+  pnh.param<std::string>("output_topic", output_topic, "/centerpose_tracker/cuboids");
+  pnh.param<std::string>("ground_truth_topic", gt_topic, "/ground_truth/cuboids");
+  pnh.param("min_answered_fraction", min_answered, 0.95);
+  pnh.param("min_matched_fraction", min_matched, 0.8);
+  pnh.param("max_median_relative_translation_error", max_median_rel_translation, 0.1);
+  pnh.param("max_median_rotation_error_deg", max_median_rotation_deg, 15.0);
+  pnh.param("idle_timeout", idle_s, 5.0);
+  if (!bag.empty() && !std::ifstream(bag).good())
+    GTEST_SKIP() << "no demo bag at " << bag << ": run scripts/make_demo_bag.sh first (scripts/test.sh does)";
+  if (!model.empty() && !std::ifstream(model).good())
+    GTEST_SKIP() << "no shipped model at " << model << ": the demo replay needs the trained model";
+
+  std::mutex mutex;
+  centerpose_track::DemoEvaluation evaluation;
+  ros::WallTime last_image;
+  ros::Subscriber s1 = nh.subscribe<sensor_msgs::Image>(image_topic, 50, [&](const sensor_msgs::Image::ConstPtr& m) {
+    std::lock_guard<std::mutex> lock(mutex);
+    evaluation.addImage(m->header.stamp);
+    last_image = ros::WallTime::now();
+  });
+  ros::Subscriber s2 = nh.subscribe<TrackedCuboidArray>(output_topic, 50, [&](const TrackedCuboidArray::ConstPtr& m) {
+    std::lock_guard<std::mutex> lock(mutex);
+    evaluation.addOutput(*m);
+  });
+  ros::Subscriber s3 = nh.subscribe<TrackedCuboidArray>(gt_topic, 50, [&](const TrackedCuboidArray::ConstPtr& m) {
+    std::lock_guard<std::mutex> lock(mutex);
+    evaluation.addGroundTruth(*m);
+  });
+  ros::AsyncSpinner spinner(2);
+  spinner.start();
+  // Until the bag has played: the images started and then stopped for idle_s.
+  const ros::WallTime start = ros::WallTime::now();
+  for (;;) {
+    ros::WallDuration(0.2).sleep();
+    std::lock_guard<std::mutex> lock(mutex);
+    if (last_image.isZero() ? (ros::WallTime::now() - start).toSec() > 60.0
+                            : (ros::WallTime::now() - last_image).toSec() > idle_s)
+      break;
+  }
+  spinner.stop();
+  const centerpose_track::DemoSummary s = evaluation.summarise();
+  std::printf("%s", s.toText().c_str());
+
+  ASSERT_GT(s.images, 0) << "no images on " << image_topic;
+  EXPECT_GE(s.frames_with_output, min_answered * s.images) << "frames answered: " << s.frames_with_output << "/" << s.images;
+  EXPECT_EQ(s.outputs_matching_stamp, s.outputs) << "outputs not stamped with an image's stamp";
+  ASSERT_GT(s.ground_truth_objects, 0) << "no ground truth on " << gt_topic;
+  EXPECT_GE(s.matched, min_matched * s.ground_truth_objects) << "ground-truth objects matched";
+  for (const auto& kv : s.ids_per_object)
+    EXPECT_EQ(kv.second.size(), 1u) << "static object " << kv.first << " changed its track id";
+  // Bounds: median translation error (prediction at the ground-truth height)
+  // relative to the object's distance, and median rotation error.
+  EXPECT_LT(s.median_relative_translation_error, max_median_rel_translation);
+  EXPECT_LT(s.median_rotation_error_deg, max_median_rotation_deg);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "demo_replay_test_node");
+  return RUN_ALL_TESTS();
+}
