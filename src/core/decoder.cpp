@@ -146,6 +146,9 @@ std::vector<Detection> Decoder::decode(const Heads& heads, const Letterbox& L) c
   const bool has_hps_unc = headOk(heads, head::kHpsUncertainty, 2 * kNumCorners);
   const bool has_scale_unc = headOk(heads, head::kScaleUncertainty, 3);
   const bool has_tracking = headOk(heads, head::kTracking, 2) && headOk(heads, head::kTrackingHp, 2 * kNumCorners);
+  const HeadTensor* hps_unc = has_hps_unc ? &heads.get(head::kHpsUncertainty) : nullptr;
+  const HeadTensor* scale_unc = has_scale_unc ? &heads.get(head::kScaleUncertainty) : nullptr;
+  const HeadTensor* hm_hp = has_hm_hp ? &heads.get(head::kHmHp) : nullptr;
   const size_t K = size_t(std::max(params_.max_detections, 0));
 
   // 1. Centre peaks: 3x3 NMS over every class plane, top K over all classes.
@@ -163,14 +166,13 @@ std::vector<Detection> Decoder::decode(const Heads& heads, const Letterbox& L) c
   std::vector<CornerPeak> corner_peaks;
   std::array<size_t, kNumCorners + 1> corner_begin{};
   if (has_hm_hp) {
-    const HeadTensor& hm_hp = heads.get(head::kHmHp);
     const HeadTensor& off = heads.get(head::kHpOffset);
     std::vector<Peak> peaks;
     peaks.reserve(4 * K + 16);
     for (int j = 0; j < kNumCorners; ++j) {
       corner_begin[j] = corner_peaks.size();
       peaks.clear();
-      collectPeaks(hm_hp.channel(j), W, H, float(params_.hm_hp_thresh), j, &peaks);
+      collectPeaks(hm_hp->channel(j), W, H, float(params_.hm_hp_thresh), j, &peaks);
       keepTopK(&peaks, K);
       for (const Peak& p : peaks) {
         const float ox = off.at(0, p.y, p.x), oy = off.at(1, p.y, p.x);
@@ -211,10 +213,9 @@ std::vector<Detection> Decoder::decode(const Heads& heads, const Letterbox& L) c
       if (!std::isfinite(hx) || !std::isfinite(hy)) { ok = false; break; }
       const Eigen::Vector2d disp_cells(x + hx, y + hy);
       Eigen::Vector2d disp_sigma_cells(params_.default_disp_sigma_cells, params_.default_disp_sigma_cells);
-      if (has_hps_unc) {
-        const HeadTensor& u = heads.get(head::kHpsUncertainty);
-        disp_sigma_cells = Eigen::Vector2d(sigmaFromLogVariance(u.at(2 * i, y, x), params_.default_disp_sigma_cells),
-                                           sigmaFromLogVariance(u.at(2 * i + 1, y, x), params_.default_disp_sigma_cells));
+      if (hps_unc) {
+        disp_sigma_cells = Eigen::Vector2d(sigmaFromLogVariance(hps_unc->at(2 * i, y, x), params_.default_disp_sigma_cells),
+                                           sigmaFromLogVariance(hps_unc->at(2 * i + 1, y, x), params_.default_disp_sigma_cells));
       }
 
       // 3. Heatmap corner: the candidate nearest the displacement corner.
@@ -232,9 +233,8 @@ std::vector<Detection> Decoder::decode(const Heads& heads, const Letterbox& L) c
           best->y >= box_min.y() - margin && best->y <= box_max.y() + margin) {
         // 4. Heatmap std from the window moments; the centroid refines the peak
         // cell, hp_offset adds the sub-cell position.
-        const HeadTensor& hm_hp = heads.get(head::kHmHp);
         Eigen::Vector2d centroid, sigma;
-        windowMoments(hm_hp.channel(i), W, H, best->cell_x, best->cell_y, params_.hm_hp_window, &centroid, &sigma);
+        windowMoments(hm_hp->channel(i), W, H, best->cell_x, best->cell_y, params_.hm_hp_window, &centroid, &sigma);
         hm_cells = centroid + Eigen::Vector2d(best->x - best->cell_x, best->y - best->cell_y);
         hm_sigma_cells = sigma;
         d.corner_hm_valid[i] = hm_cells.allFinite() && hm_sigma_cells.allFinite();
@@ -258,9 +258,8 @@ std::vector<Detection> Decoder::decode(const Heads& heads, const Letterbox& L) c
     d.dimensions_rel = Eigen::Vector3d(scale.at(0, y, x), scale.at(1, y, x), scale.at(2, y, x));
     if (!d.dimensions_rel.allFinite()) continue;
     d.dimensions_sigma.setConstant(params_.default_scale_sigma);
-    if (has_scale_unc) {
-      const HeadTensor& u = heads.get(head::kScaleUncertainty);
-      for (int k = 0; k < 3; ++k) d.dimensions_sigma[k] = sigmaFromLogVariance(u.at(k, y, x), params_.default_scale_sigma);
+    if (scale_unc) {
+      for (int k = 0; k < 3; ++k) d.dimensions_sigma[k] = sigmaFromLogVariance(scale_unc->at(k, y, x), params_.default_scale_sigma);
     }
 
     // Tracking offsets (previous minus current) are displacements: scale only.

@@ -29,7 +29,7 @@ int heatmapRadius(double h, double w, double m) {
   if (!std::isfinite(h) || !std::isfinite(w)) return 0;
   const double r = gaussianRadius(std::ceil(h), std::ceil(w), m);
   if (!std::isfinite(r) || r <= 0.0) return 0;
-  return static_cast<int>(std::floor(r));
+  return static_cast<int>(std::floor(std::min(r, 1e6)));  // far beyond any heatmap; keeps int arithmetic safe
 }
 
 void drawGaussian(float* plane, int width, int height, int cx, int cy, int radius, float peak) {
@@ -37,18 +37,21 @@ void drawGaussian(float* plane, int width, int height, int cx, int cy, int radiu
   const int x0 = std::max(cx - radius, 0), x1 = std::min(cx + radius, width - 1);
   const int y0 = std::max(cy - radius, 0), y1 = std::min(cy + radius, height - 1);
   if (x0 > x1 || y0 > y1) return;
-  // exp(-(dx^2 + dy^2) / 2s^2) = exp(-dx^2 / 2s^2) * exp(-dy^2 / 2s^2): 2(2r+1)
-  // exponentials instead of (2r+1)^2. One small buffer per blob, reused per thread.
+  // exp(-(dx^2 + dy^2) / 2s^2) = exp(-dx^2 / 2s^2) * exp(-dy^2 / 2s^2): one
+  // exponential per clipped column and row instead of one per cell. Buffers are
+  // reused per thread and never larger than the plane.
   const double s = gaussianSigma(radius);
   const double inv_two_s2 = 1.0 / (2.0 * s * s);
-  thread_local std::vector<double> g;
-  g.resize(size_t(2 * radius + 1));
-  for (int d = -radius; d <= radius; ++d) g[size_t(d + radius)] = std::exp(-double(d) * d * inv_two_s2);
+  thread_local std::vector<double> gx, gy;
+  gx.resize(size_t(x1 - x0 + 1));
+  gy.resize(size_t(y1 - y0 + 1));
+  for (int x = x0; x <= x1; ++x) gx[size_t(x - x0)] = std::exp(-double(x - cx) * (x - cx) * inv_two_s2);
+  for (int y = y0; y <= y1; ++y) gy[size_t(y - y0)] = peak * std::exp(-double(y - cy) * (y - cy) * inv_two_s2);
   for (int y = y0; y <= y1; ++y) {
-    const double gy = peak * g[size_t(y - cy + radius)];
+    const double g_row = gy[size_t(y - y0)];
     float* row = plane + size_t(y) * width;
     for (int x = x0; x <= x1; ++x) {
-      const float v = static_cast<float>(gy * g[size_t(x - cx + radius)]);
+      const float v = static_cast<float>(g_row * gx[size_t(x - x0)]);
       if (v > row[x]) row[x] = v;
     }
   }

@@ -44,7 +44,7 @@ EncoderObject cuboidObject(const CameraIntrinsics& cam, int id, const Eigen::Vec
 std::vector<EncoderObject> scene(const CameraIntrinsics& cam, double shift_m) {
   return {cuboidObject(cam, 1, {-0.45 + shift_m, -0.1, 2.5}, {0.3, 0.5, 0.1}, {0.3, 0.4, 0.25}),
           cuboidObject(cam, 2, {0.5, 0.25 + shift_m, 3.0}, {-0.2, 1.1, 0.0}, {0.5, 0.3, 0.4}),
-          cuboidObject(cam, 3, {-0.95 - shift_m, 0.5, 2.2}, {0.1, -0.6, 0.2}, {0.3, 0.3, 0.5})};
+          cuboidObject(cam, 3, {-1.3 - shift_m, 0.5, 2.2}, {0.1, -0.6, 0.2}, {0.3, 0.3, 0.5})};
 }
 
 const Detection* nearest(const std::vector<Detection>& dets, const EncoderObject& o) {
@@ -93,7 +93,7 @@ TEST(DecoderTest, RecoversCornersFromEncodedHeads) {
     const Heads heads = HeadEncoder().encode(now, L, &before);
     const std::vector<Detection> dets = Decoder(CoreParams()).decode(heads, L);
     ASSERT_EQ(dets.size(), now.size());
-    int hm_valid = 0;
+    int hm_valid = 0, outside = 0;
     for (size_t k = 0; k < now.size(); ++k) {
       const EncoderObject& o = now[k];
       const Detection* d = nearest(dets, o);
@@ -113,6 +113,8 @@ TEST(DecoderTest, RecoversCornersFromEncodedHeads) {
             EXPECT_LT((d->corner_hm_px[i] - gt).norm(), 0.05);
           }
           ++hm_valid;
+        } else {
+          ++outside;
         }
         // Encoded sigma 0.1 cells, as image px.
         EXPECT_NEAR(d->corner_disp_sigma_px[i].x(), L.sigmaOutputToImage(0.1), 1e-4);
@@ -127,7 +129,8 @@ TEST(DecoderTest, RecoversCornersFromEncodedHeads) {
       EXPECT_LT((d->center_px + d->tracking_px - prev_centre_px).norm(), 0.05);
       EXPECT_LT((d->center_px - L.outputToImage(boxCentreCells(o, L))).norm(), 0.05);
     }
-    EXPECT_GT(hm_valid, 12);  // the test exercises the heatmap path
+    EXPECT_GT(hm_valid, 12);  // the test exercises the heatmap path ...
+    EXPECT_GT(outside, 0);    // ... and corners outside the head map
   }
 }
 
