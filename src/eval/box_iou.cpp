@@ -107,6 +107,11 @@ std::vector<Eigen::Vector3d> clipPolygonToHalfSpace(const std::vector<Eigen::Vec
 
 double intersectionVolume(const OrientedBox& a, const OrientedBox& b) {
   if (isDegenerate(a) || isDegenerate(b)) return 0.0;
+  // Bounding spheres apart: nothing to clip (most pairs when matching).
+  if ((a.pose.translation() - b.pose.translation()).norm() >
+      0.5 * (a.dimensions.norm() + b.dimensions.norm())) {
+    return 0.0;
+  }
   const double eps = toleranceFor(a, b);
   const Keypoints3d corners_a = a.keypoints();
   const Keypoints3d corners_b = b.keypoints();
