@@ -80,7 +80,8 @@ SymmetricIou bestIouAboutUpAxis(const OrientedBox& predicted, const OrientedBox&
     OrientedBox rotated = predicted;
     rotated.pose = predicted.pose * Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitY());
     const double iou = iou3d(rotated, truth);
-    if (iou > best.iou) {
+    // Ties (a box's half turn) keep the smaller angle: rounding must not flip it.
+    if (iou > best.iou + 1e-9) {
       best.iou = iou;
       best.angle_rad = angle;
       best.best_pose = rotated.pose;
