@@ -3,6 +3,8 @@
 // core of the SimulatedNetwork: its output is what the Decoder inverts.
 #pragma once
 
+#include <array>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
