@@ -98,8 +98,8 @@ void Tracker::updateMatched(Track& track, TrackFilters& filters, const Detection
     filters.center_velocity_px = -detection.tracking_px;
   else
     filters.center_velocity_px.setZero();
-  track.score = detection.score;
-  track.center_px = detection.center_px;
+  if (std::isfinite(detection.score)) track.score = detection.score;
+  track.center_px = detection.center_px;  // finite: the association cost was
   track.box_px = detection.box_px;
   track.age += 1;
   track.hits += 1;

@@ -423,13 +423,14 @@ TEST(TrackerTest, NonFiniteDetectionsNeverGiveNonFiniteTracks) {
     std::vector<Detection> detections;
     for (const SimObject& o : objects) detections.push_back(simulateDetection(cam, o, f, Noise(), true, rng));
     Detection& d = detections[f % 3];
-    switch (f % 7) {
+    switch (f % 8) {
       case 0: d.corner_px[pick(rng)].x() = nan; break;
       case 1: d.corner_sigma_px[pick(rng)].y() = inf; break;
       case 2: d.tracking_hp_px[pick(rng)] = Eigen::Vector2d(nan, inf); break;
       case 3: d.dimensions_rel.x() = nan; d.dimensions_sigma.z() = nan; break;
       case 4: d.center_px.x() = nan; break;
       case 5: for (auto& p : d.corner_px) p = Eigen::Vector2d(nan, nan); break;
+      case 6: d.score = nan; break;
       default: d.tracking_px.y() = inf; d.score = nan; break;
     }
     for (const Track& t : tracker.step(detections, cam)) {
