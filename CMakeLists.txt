@@ -117,6 +117,16 @@ if(CATKIN_ENABLE_TESTING)
     target_compile_definitions(${test_name} PRIVATE CPT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endforeach()
 
+  # Bag writer read-back: rosbag needs no master, so a plain gtest that runs
+  # sequence_to_bag on a tiny rendered sequence.
+  catkin_add_gtest(test_bag_tool test/bag/test_bag_tool.cpp WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  if(TARGET test_bag_tool)
+    target_include_directories(test_bag_tool PRIVATE include ${catkin_INCLUDE_DIRS})
+    target_link_libraries(test_bag_tool ${CPT_ROS_FREE_LIBS} ${catkin_LIBRARIES})
+    add_dependencies(test_bag_tool sequence_to_bag ${PROJECT_NAME}_generate_messages_cpp)
+    target_compile_definitions(test_bag_tool PRIVATE CPT_SEQUENCE_TO_BAG="$<TARGET_FILE:sequence_to_bag>")
+  endif()
+
   find_package(rostest REQUIRED)
   # C++ rostest nodes: one per test/ros/<name>.cpp.
   file(GLOB CPT_ROSTEST_NODES CONFIGURE_DEPENDS test/ros/*.cpp)
