@@ -240,7 +240,7 @@ TEST(RendererTest, LoneObjectInsideTheImageIsFullyVisible) {
   RenderOptions o = flatOptions(1);
   o.static_camera = true;
   int inside = 0;
-  for (uint64_t seed = 0; seed < 6; ++seed) {
+  for (uint64_t seed = 0; seed < 16; ++seed) {
     const SequenceRenderer renderer(o, seed);
     const RenderedFrame frame = renderer.render(0);
     ASSERT_EQ(frame.annotation.objects.size(), 1u);

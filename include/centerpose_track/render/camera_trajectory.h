@@ -16,7 +16,7 @@ struct TrajectoryOptions {
   double vertical_fov_rad = 0.8;
   // The objects' bounding sphere covers this fraction of the vertical field of
   // view at the mean distance.
-  double min_fill = 0.6, max_fill = 1.1;
+  double min_fill = 0.8, max_fill = 1.3;
   double min_distance_m = 0.35;
   double jitter_scale = 1.0;   // 0: a perfectly steady camera
   bool static_camera = false;  // debug: no motion at all
