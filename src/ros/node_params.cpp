@@ -82,9 +82,12 @@ bool loadNodeParams(const ros::NodeHandle& pnh, NodeParams* p, std::string* erro
 
   // Launch-file overrides.
   std::string model, description;
-  if (pnh.getParam("model", model) && !model.empty()) p->pipeline.model_path = model;
-  if (pnh.getParam("model_description", description) && !description.empty())
-    p->pipeline.description_path = description;
+  const bool model_override = pnh.getParam("model", model) && !model.empty();
+  const bool description_override = pnh.getParam("model_description", description) && !description.empty();
+  if (model_override) p->pipeline.model_path = model;
+  // Another model without its own description: the one beside it (below).
+  if (description_override) p->pipeline.description_path = description;
+  else if (model_override) p->pipeline.description_path.clear();
   if (p->class_name.empty()) p->class_name = p->category;
 
   if (p->pipeline.model_path.empty())

@@ -28,10 +28,11 @@ struct NodeParams {
   PipelineConfig pipeline;
 };
 
-// Reads every parameter from the private node handle: top level, then the
-// section categories/<category> (model, model_description, object_height_m,
-// per-category thresholds), then top-level `model` / `model_description`
-// overrides (the launch file's args), then ~core/<field> for CoreParams.
+// Reads every parameter from the private node handle: top level, ~core/<field>
+// for CoreParams, then the section categories/<category> (model,
+// model_description, object_height_m, and any CoreParams key as a per-category
+// threshold), then the top-level `model` / `model_description` overrides (the
+// launch file's args; a `model` alone takes the <stem>.yaml beside it).
 // Returns false with *error on a bad value (unknown category, negative height...).
 bool loadNodeParams(const ros::NodeHandle& pnh, NodeParams* params, std::string* error);
 
