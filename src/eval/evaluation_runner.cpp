@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <utility>
 
@@ -428,6 +429,27 @@ bool runEvaluation(const std::vector<Sequence>& sequences, const std::vector<std
 
   result->notes.push_back("Network: " + result->network + "; " + std::to_string(result->num_sequences) +
                           " sequences, " + std::to_string(result->num_frames) + " frames per row.");
+  if (options.network == "simulated") {
+    const SimulatedNetworkOptions& sim = options.sim;
+    char text[400];
+    std::snprintf(text, sizeof(text),
+                  "Simulated noise: displacement corners %g px (%s), heatmap corners %g px, dimensions %g, "
+                  "tracking %g px; object miss p = %g, heatmap corner miss p = %g, false peak p = %g per frame; "
+                  "input %d px; seed %u + sequence index.",
+                  sim.displacement_sigma_px, sim.distribution == NoiseDistribution::kLaplace ? "Laplace" : "Gaussian",
+                  sim.heatmap_sigma_px, sim.dimension_sigma, sim.tracking_sigma_px, sim.miss_probability,
+                  sim.heatmap_corner_miss_probability, sim.false_peak_probability, options.sim_input_size,
+                  options.sim_seed);
+    result->notes.push_back(text);
+  }
+  if (!table2_runs.empty()) {
+    char text[200];
+    std::snprintf(text, sizeof(text),
+                  "Noisy GT init: size x (1 + N(0, %g)) per axis, rotation N(0, %g deg) about a random axis, "
+                  "translation N(0, %g m) per axis.",
+                  options.noisy_init.sigma_scale, options.noisy_init.sigma_rot_deg, options.noisy_init.sigma_trans_m);
+    result->notes.push_back(text);
+  }
   if (!result->prior_used)
     result->notes.push_back(
         "This network ignores the prior heatmaps: \"w/ filtering\" equals the full tracker, \"w/o filtering\" "

@@ -37,6 +37,7 @@ void usage() {
          "  --symmetric           best IoU about the up axis (bottle, cup)\n"
          "  --min-visible F       ground truths less visible than F are not counted (default 0.1)\n"
          "  --max-frames N        frames per sequence (default all)\n"
+         "  --max-sequences N     the first N sequences (by name; default all)\n"
          " noisy ground-truth initialisation (Table II):\n"
          "  --noisy-scale F       size std, fraction (default 0.2)\n"
          "  --noisy-rot-deg DEG   rotation std (default 5)\n"
@@ -70,6 +71,7 @@ bool contains(const std::vector<std::string>& list, const std::string& s) {
 struct Options {
   std::string sequences, out_dir, csv, json;
   std::vector<std::string> tables{"1", "2"}, rows;
+  int max_sequences = -1;
   EvaluationOptions run;
 };
 
@@ -94,6 +96,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--symmetric") r.eval.symmetric = true;
     else if (a == "--min-visible") r.min_visible = std::stod(value());
     else if (a == "--max-frames") r.max_frames = std::stoi(value());
+    else if (a == "--max-sequences") o->max_sequences = std::stoi(value());
     else if (a == "--noisy-scale") r.noisy_init.sigma_scale = std::stod(value());
     else if (a == "--noisy-rot-deg") r.noisy_init.sigma_rot_deg = std::stod(value());
     else if (a == "--noisy-trans-m") r.noisy_init.sigma_trans_m = std::stod(value());
@@ -193,7 +196,8 @@ int main(int argc, char** argv) {
     usage();
     return 2;
   }
-  const std::vector<std::string> folders = listSequences(options.sequences);
+  std::vector<std::string> folders = listSequences(options.sequences);
+  if (options.max_sequences >= 0 && int(folders.size()) > options.max_sequences) folders.resize(options.max_sequences);
   if (folders.empty()) {
     std::cerr << "evaluate: no sequence (annotation.json) in " << options.sequences << "\n";
     return 1;

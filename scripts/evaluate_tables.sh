@@ -1,0 +1,82 @@
+#!/usr/bin/env bash
+# Paper Table I (ablation) and Table II (initialisation) on held-out synthetic
+# sequences (docs/evaluation.md): renders them with seeds never used in
+# training, runs `evaluate` with the simulated network and, when a model exists
+# in models/, with that model; writes output/eval/table1.md, table2.md, the CSVs,
+# the per-frame CSVs and one error/jitter plot per sequence.
+# Environment (all optional): CPT_WS (workspace), CPT_EVAL_OUT (output folder),
+# CPT_EVAL_DATA (sequence folder), CPT_EVAL_SEED (first seed, 900000),
+# CPT_EVAL_SEQUENCES (4), CPT_EVAL_FRAMES (100), CPT_EVAL_ONNX_SEQUENCES (2),
+# CPT_EVAL_MODEL (ONNX file; default: the newest models/*.onnx; "none" skips it),
+# CPT_EVAL_THREADS (OpenCV threads for the model, 2).
+set -euo pipefail
+REPO=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+WS=${CPT_WS:-$REPO/.ws}
+export CPT_WS=$WS
+export PATH=/usr/bin:/bin:$PATH PYENV_VERSION=system
+OUT=${CPT_EVAL_OUT:-$REPO/output/eval}
+DATA=${CPT_EVAL_DATA:-$REPO/data/eval}
+SEED=${CPT_EVAL_SEED:-900000}
+NSEQ=${CPT_EVAL_SEQUENCES:-4}
+FRAMES=${CPT_EVAL_FRAMES:-100}
+ONNX_NSEQ=${CPT_EVAL_ONNX_SEQUENCES:-2}
+THREADS=${CPT_EVAL_THREADS:-2}
+# Training renders seeds 1..120 at 320x240 with 2 objects: same look, other seeds.
+RENDER_ARGS=(--sequences "$NSEQ" --frames "$FRAMES" --width 320 --height 240 --seed "$SEED" --objects 2)
+# The simulated network's noise: harsher than its defaults, so that misses,
+# false peaks and corner noise separate the rows.
+SIM_ARGS=(--sim-disp-sigma 3 --sim-hm-sigma 3 --sim-dim-sigma 0.05 --sim-miss 0.1
+          --sim-corner-miss 0.1 --sim-false-peak 0.1 --sim-seed 1)
+
+BIN=$WS/devel/lib/centerpose_track
+if [ ! -x "$BIN/evaluate" ] || [ ! -x "$BIN/render_sequences" ]; then
+  bash "$REPO/scripts/build.sh" evaluate render_sequences
+fi
+
+# 1. Held-out sequences, rendered again only when the parameters change.
+stamp="${RENDER_ARGS[*]}"
+if [ ! -f "$DATA/render_args.txt" ] || [ "$(cat "$DATA/render_args.txt")" != "$stamp" ]; then
+  echo "[eval] rendering $NSEQ held-out sequences (seed $SEED..) into $DATA"
+  rm -rf "$DATA.partial"
+  "$BIN/render_sequences" --output "$DATA.partial" "${RENDER_ARGS[@]}" --quiet
+  echo "$stamp" > "$DATA.partial/render_args.txt"
+  rm -rf "$DATA" && mv "$DATA.partial" "$DATA"
+fi
+
+rm -rf "$OUT" && mkdir -p "$OUT"
+networks=()
+
+# 2. The simulated network (no image read; the prior heatmaps have no effect).
+echo "[eval] simulated network"
+"$BIN/evaluate" --sequences "$DATA" --out-dir "$OUT/simulated" "${SIM_ARGS[@]}" | tee "$OUT/simulated.txt"
+networks+=(simulated)
+
+# 3. The shipped model, on fewer sequences (it reads and runs every image).
+MODEL=${CPT_EVAL_MODEL:-$(ls -t "$REPO"/models/*.onnx 2>/dev/null | head -1 || true)}
+if [ -n "$MODEL" ] && [ "$MODEL" != none ] && [ -f "$MODEL" ]; then
+  echo "[eval] model $MODEL on $ONNX_NSEQ sequences"
+  "$BIN/evaluate" --sequences "$DATA" --max-sequences "$ONNX_NSEQ" --model "$MODEL" --threads "$THREADS" \
+    --out-dir "$OUT/onnx" | tee "$OUT/onnx.txt"
+  networks+=(onnx)
+else
+  echo "[eval] no models/*.onnx: the model rows are skipped"
+fi
+
+# 4. Both tables in one file each (one section per network), CSVs with a
+#    network column, and plots of frame-by-frame against the full tracker.
+for t in table1 table2; do
+  : > "$OUT/$t.md"
+  for n in "${networks[@]}"; do
+    { echo "# $n network"; echo; cat "$OUT/$n/$t.md"; } >> "$OUT/$t.md"
+  done
+  head -1 "$OUT/${networks[0]}/$t.csv" | sed 's/^/network,/' > "$OUT/$t.csv"
+  for n in "${networks[@]}"; do
+    tail -n +2 "$OUT/$n/$t.csv" | sed "s/^/$n,/" >> "$OUT/$t.csv"
+  done
+done
+for n in "${networks[@]}"; do
+  awk -F, 'NR == 1 || $2 == "frame_by_frame" || $2 == "full"' "$OUT/$n/per_frame.csv" > "$OUT/$n/plot_input.csv"
+  /usr/bin/python3 "$REPO/scripts/plot_sequence_errors.py" "$OUT/$n/plot_input.csv" --out-dir "$OUT/plots/$n" \
+    > /dev/null
+done
+echo "[eval] results in $OUT: table1.md table2.md table1.csv table2.csv, <network>/per_frame.csv, plots/<network>/*.png"
