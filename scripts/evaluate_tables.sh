@@ -45,6 +45,7 @@ fi
 
 rm -rf "$OUT" && mkdir -p "$OUT"
 networks=()
+status=0
 
 # 2. The simulated network (no image read; the prior heatmaps have no effect).
 echo "[eval] simulated network"
@@ -53,11 +54,19 @@ networks+=(simulated)
 
 # 3. The shipped model, on fewer sequences (it reads and runs every image).
 MODEL=${CPT_EVAL_MODEL:-$(ls -t "$REPO"/models/*.onnx 2>/dev/null | head -1 || true)}
+if [ -n "${CPT_EVAL_MODEL:-}" ] && [ "$MODEL" != none ] && [ ! -f "$MODEL" ]; then
+  echo "[eval] CPT_EVAL_MODEL=$MODEL: no such file" >&2
+  status=1
+fi
 if [ -n "$MODEL" ] && [ "$MODEL" != none ] && [ -f "$MODEL" ]; then
   echo "[eval] model $MODEL on $ONNX_NSEQ sequences"
-  "$BIN/evaluate" --sequences "$DATA" --max-sequences "$ONNX_NSEQ" --model "$MODEL" --threads "$THREADS" \
-    --out-dir "$OUT/onnx" | tee "$OUT/onnx.txt"
-  networks+=(onnx)
+  if "$BIN/evaluate" --sequences "$DATA" --max-sequences "$ONNX_NSEQ" --model "$MODEL" --threads "$THREADS" \
+       --out-dir "$OUT/onnx" | tee "$OUT/onnx.txt"; then
+    networks+=(onnx)
+  else
+    echo "[eval] the model run failed (see above): its rows are skipped" >&2
+    status=1
+  fi
 else
   echo "[eval] no models/*.onnx: the model rows are skipped"
 fi
@@ -67,7 +76,9 @@ fi
 for t in table1 table2; do
   : > "$OUT/$t.md"
   for n in "${networks[@]}"; do
-    { echo "# $n network"; echo; cat "$OUT/$n/$t.md"; } >> "$OUT/$t.md"
+    title="simulated network"
+    [ "$n" = onnx ] && title="model $(basename "$MODEL")"
+    { echo "# $title"; echo; cat "$OUT/$n/$t.md"; } >> "$OUT/$t.md"
   done
   head -1 "$OUT/${networks[0]}/$t.csv" | sed 's/^/network,/' > "$OUT/$t.csv"
   for n in "${networks[@]}"; do
@@ -77,6 +88,7 @@ done
 for n in "${networks[@]}"; do
   awk -F, 'NR == 1 || $2 == "frame_by_frame" || $2 == "full"' "$OUT/$n/per_frame.csv" > "$OUT/$n/plot_input.csv"
   /usr/bin/python3 "$REPO/scripts/plot_sequence_errors.py" "$OUT/$n/plot_input.csv" --out-dir "$OUT/plots/$n" \
-    > /dev/null
+    > /dev/null || echo "[eval] no plots for $n (no predictions)" >&2
 done
 echo "[eval] results in $OUT: table1.md table2.md table1.csv table2.csv, <network>/per_frame.csv, plots/<network>/*.png"
+exit $status
