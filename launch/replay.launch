@@ -15,9 +15,10 @@
   <arg name="rviz" default="false"/>
   <arg name="fixed_frame" default="world"/>
 
+  <arg name="loop_flag" value="$(eval '-l' if loop else '')"/>
   <param name="use_sim_time" value="true"/>
   <node pkg="rosbag" type="play" name="player" output="screen"
-        args="--clock -d $(arg delay) -r $(arg rate) $(eval '-l' if loop else '') $(arg bag)"/>
+        args="--clock -d $(arg delay) -r $(arg rate) $(arg loop_flag) $(arg bag)"/>
 
   <include file="$(find centerpose_track)/launch/tracker.launch">
     <arg name="camera" value="$(arg camera)"/>

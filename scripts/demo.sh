@@ -5,6 +5,7 @@
 # against the bag's ground truth), strip.png + frames/*.jpg (the overlay),
 # demo.avi when ffmpeg is there, and rviz.png when Xvfb + rviz are there.
 # Environment: CPT_WS (workspace), CPT_DEMO_RATE (playback speed, default 1),
+# CPT_DEMO_BAG / CPT_DEMO_MODEL (another bag / ONNX model),
 # CPT_SKIP_INSTALL=1 (no apt), CPT_NO_RVIZ=1 (no screenshot).
 set -euo pipefail
 REPO=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -12,16 +13,19 @@ WS=${CPT_WS:-$REPO/.ws}
 export CPT_WS=$WS
 export PATH=/usr/bin:/bin:$PATH PYENV_VERSION=system
 OUT=$REPO/output/demo
-BAG=$REPO/data/demo/demo.bag
+BAG=${CPT_DEMO_BAG:-$REPO/data/demo/demo.bag}
+MODEL=${CPT_DEMO_MODEL:-$REPO/models/box.onnx}
 RATE=${CPT_DEMO_RATE:-1.0}
 
 [ "${CPT_SKIP_INSTALL:-0}" = 1 ] || CPT_WITH_RVIZ=1 bash "$REPO/scripts/install_deps.sh"
 bash "$REPO/scripts/build.sh"
 [ -f "$BAG" ] || bash "$REPO/scripts/make_demo_bag.sh"
-[ -f "$REPO/models/box.onnx" ] || { echo "[demo] no shipped model at models/box.onnx" >&2; exit 1; }
+[ -f "$MODEL" ] || { echo "[demo] no model at $MODEL (the shipped one is models/box.onnx)" >&2; exit 1; }
 
 # shellcheck disable=SC1091
+set +u  # the catkin setup scripts read unset variables
 source "$WS/devel/setup.bash"
+set -u
 rm -rf "$OUT" && mkdir -p "$OUT"
 pids=()
 cleanup() {
@@ -39,20 +43,28 @@ if [ "${CPT_NO_RVIZ:-0}" != 1 ] && command -v Xvfb >/dev/null && command -v rviz
   with_rviz=true
 fi
 
-# The replay waits 5 s before playing so that demo_report is subscribed.
-roslaunch centerpose_track replay.launch bag:="$BAG" rate:="$RATE" delay:=5.0 rviz:=$with_rviz \
+# The replay waits before playing so that demo_report (and rviz, ~15 s) is up.
+delay=5
+$with_rviz && delay=18
+roslaunch centerpose_track replay.launch bag:="$BAG" model:="$MODEL" rate:="$RATE" delay:=$delay rviz:=$with_rviz \
   > "$OUT/roslaunch.log" 2>&1 &
-pids+=($!)
-until rostopic list >/dev/null 2>&1; do sleep 0.5; done
+launch_pid=$!
+pids+=($launch_pid)
+until rostopic list >/dev/null 2>&1; do
+  kill -0 $launch_pid 2>/dev/null || { tail -5 "$OUT/roslaunch.log"; echo "[demo] roslaunch failed" >&2; exit 1; }
+  sleep 0.5
+done
 
 if $with_rviz; then
-  # Screenshot half-way through the sequence (rviz needs ~15 s to come up).
-  ( sleep 20 && import -window root "$OUT/rviz.png" ) &
+  # Screenshot half-way through the sequence.
+  duration=$(rosbag info -y -k duration "$BAG")
+  shot_at=$(/usr/bin/python3 -c "print($delay + 1 + 0.5 * $duration / $RATE)")
+  ( sleep "$shot_at" && import -window root "$OUT/rviz.png" ) &
   pids+=($!)
 fi
 
 echo "[demo] replaying $BAG at rate $RATE ..."
-rosrun centerpose_track demo_report --output "$OUT" --idle-timeout 5 | tee "$OUT/summary_stdout.txt"
+"$WS/devel/lib/centerpose_track/demo_report" --output "$OUT" --idle-timeout 5 | tee "$OUT/summary_stdout.txt"
 
 if command -v ffmpeg >/dev/null && ls "$OUT"/frames/*.jpg >/dev/null 2>&1; then
   ffmpeg -loglevel error -y -framerate 15 -i "$OUT/frames/%06d.jpg" -c:v mjpeg -q:v 3 "$OUT/demo.avi" || true

@@ -68,7 +68,9 @@ class Report {
     const centerpose_track::DemoSummary s = evaluation_.summarise();
     std::ostringstream text;
     text << s.toText() << "overlay_frames_written: " << frames_written_ << "\n";
-    if (latency_count_) text << "mean_latency_stamp_to_receipt_s: " << latency_sum_s_ / latency_count_ << "\n";
+    if (latency_count_)
+      text << "latency_image_to_output_wall_ms: mean " << 1e3 * latency_sum_s_ / latency_count_ << ", max "
+           << 1e3 * latency_max_s_ << "\n";
     for (const auto& kv : diagnostics_) text << "diagnostics " << kv.first << ": " << kv.second << "\n";
     std::ofstream(o_.output_dir + "/summary.txt") << text.str();
     std::printf("%s", text.str().c_str());
@@ -81,12 +83,20 @@ class Report {
     std::lock_guard<std::mutex> lock(mutex_);
     evaluation_.addImage(m->header.stamp);
     last_image_ = ros::WallTime::now();
+    image_received_[m->header.stamp] = last_image_;
   }
   void outputCb(const TrackedCuboidArray::ConstPtr& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     evaluation_.addOutput(*m);
-    latency_sum_s_ += (ros::Time::now() - m->header.stamp).toSec();
-    ++latency_count_;
+    // Wall-clock latency image -> output as seen here (sim time stands still
+    // between bag messages, so stamp differences say nothing).
+    const auto it = image_received_.find(m->header.stamp);
+    if (it != image_received_.end()) {
+      const double latency_s = (ros::WallTime::now() - it->second).toSec();
+      latency_sum_s_ += latency_s;
+      latency_max_s_ = std::max(latency_max_s_, latency_s);
+      ++latency_count_;
+    }
   }
   void groundTruthCb(const TrackedCuboidArray::ConstPtr& m) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -109,10 +119,14 @@ class Report {
     std::lock_guard<std::mutex> lock(mutex_);
     for (const auto& status : m->status) {
       if (status.name.find("tracker") == std::string::npos) continue;
-      for (const auto& kv : status.values)
-        if (kv.key.find("processing") != std::string::npos || kv.key.find("latency") != std::string::npos ||
-            kv.key.find("total") != std::string::npos || kv.key == "model")
-          diagnostics_[kv.key] = kv.value;
+      // Timings of the last period that published something; totals always.
+      bool busy = false;
+      for (const auto& kv : status.values) busy = busy || (kv.key == "output rate (Hz)" && std::stod(kv.value) > 0);
+      for (const auto& kv : status.values) {
+        const bool total = kv.key.find("total") != std::string::npos;
+        const bool timing = kv.key.find("processing") != std::string::npos || kv.key.find("latency") != std::string::npos;
+        if (total || kv.key == "model" || (busy && timing)) diagnostics_[kv.key] = kv.value;
+      }
     }
   }
   // Evenly spaced overlay frames, tiled in rows of three at 1/2 size.
@@ -149,7 +163,8 @@ class Report {
   std::map<std::string, std::string> diagnostics_;
   ros::WallTime start_ = ros::WallTime::now(), last_image_;
   int frames_written_ = 0;
-  double latency_sum_s_ = 0.0;
+  std::map<ros::Time, ros::WallTime> image_received_;
+  double latency_sum_s_ = 0.0, latency_max_s_ = 0.0;
   int latency_count_ = 0;
 };
 
