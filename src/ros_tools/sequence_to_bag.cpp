@@ -1,5 +1,6 @@
 // sequence_to_bag: writes a sequence folder (docs/sequence_format.md) as a
-// rosbag: raw images + CameraInfo, /tf world -> camera optical frame, and the
+// rosbag: images (JPEG/PNG CompressedImage as compressed_image_transport writes
+// them, or raw bgr8) + CameraInfo, /tf world -> camera optical frame, and the
 // ground truth as centerpose_track/TrackedCuboidArray (issue 3).
 #include <algorithm>
 #include <cstdio>
@@ -7,11 +8,13 @@
 #include <map>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include <opencv2/imgcodecs.hpp>
 #include <rosbag/bag.h>
 #include <ros/time.h>
 #include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/image_encodings.h>
 #include <tf2_eigen/tf2_eigen.h>
@@ -33,13 +36,20 @@ struct Options {
   double start_time_s = 1700000000.0;
   std::string compression = "lz4";
   int max_frames = -1;
+  // jpeg keeps a few hundred frames well under 10 MB; raw is ~0.23 MB a frame at 320x240.
+  std::string image_format = "jpeg";
+  int jpeg_quality = 90;
 };
 
 void usage() {
   std::cerr << "usage: sequence_to_bag --sequence DIR --output FILE.bag [--camera-ns /camera]\n"
                "  [--frame-id camera_color_optical_frame] [--world-frame world]\n"
                "  [--ground-truth-topic /ground_truth/cuboids] [--start-time 1700000000]\n"
-               "  [--compression none|lz4|bz2] [--max-frames N]\n";
+               "  [--compression none|lz4|bz2] [--max-frames N]\n"
+               "  [--image-format jpeg|png|raw] [--jpeg-quality 90]\n"
+               "jpeg/png: sensor_msgs/CompressedImage on <camera-ns>/image_raw/compressed\n"
+               "(decode it with centerpose_track/DecompressNodelet, launch/decompress.launch);\n"
+               "raw: sensor_msgs/Image bgr8 on <camera-ns>/image_raw.\n";
 }
 
 sensor_msgs::CameraInfo cameraInfo(const CameraIntrinsics& c, const std_msgs::Header& header) {
@@ -111,13 +121,17 @@ int main(int argc, char** argv) {
     else if (a == "--start-time") o.start_time_s = std::stod(v);
     else if (a == "--compression") o.compression = v;
     else if (a == "--max-frames") o.max_frames = std::stoi(v);
+    else if (a == "--image-format") o.image_format = v;
+    else if (a == "--jpeg-quality") o.jpeg_quality = std::stoi(v);
     else {
       std::cerr << "sequence_to_bag: unknown option " << a << "\n";
       usage();
       return 2;
     }
   }
-  if (o.sequence.empty() || o.output.empty() || !(o.start_time_s > 0)) {
+  const bool raw = o.image_format == "raw";
+  if (o.sequence.empty() || o.output.empty() || !(o.start_time_s > 0) ||
+      !(raw || o.image_format == "jpeg" || o.image_format == "png") || o.jpeg_quality < 1 || o.jpeg_quality > 100) {
     usage();
     return 2;
   }
@@ -138,7 +152,12 @@ int main(int argc, char** argv) {
     std::cerr << "sequence_to_bag: " << e.what() << "\n";
     return 1;
   }
-  const std::string image_topic = o.camera_ns + "/image_raw", info_topic = o.camera_ns + "/camera_info";
+  // The compressed topic and format string follow compressed_image_transport,
+  // so that its republisher (where installed) decodes these bags too.
+  const std::string image_topic = o.camera_ns + (raw ? "/image_raw" : "/image_raw/compressed");
+  const std::string info_topic = o.camera_ns + "/camera_info";
+  const std::vector<int> encode_params =
+      o.image_format == "jpeg" ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, o.jpeg_quality} : std::vector<int>{};
   std::map<int, int> seen;  // frames each object has been annotated in, for `age`
   int written = 0;
   for (const SequenceFrame& f : seq.frames) {
@@ -155,17 +174,28 @@ int main(int argc, char** argv) {
     header.stamp = stamp;
     header.frame_id = o.frame_id;
 
-    sensor_msgs::Image img;
-    img.header = header;
-    img.width = image.cols;
-    img.height = image.rows;
-    img.encoding = sensor_msgs::image_encodings::BGR8;
-    img.is_bigendian = 0;
-    img.step = static_cast<uint32_t>(image.cols * 3);
-    img.data.resize(size_t(img.step) * image.rows);
-    for (int r = 0; r < image.rows; ++r)
-      std::memcpy(&img.data[size_t(r) * img.step], image.ptr(r), img.step);
-    bag.write(image_topic, stamp, img);
+    if (raw) {
+      sensor_msgs::Image img;
+      img.header = header;
+      img.width = image.cols;
+      img.height = image.rows;
+      img.encoding = sensor_msgs::image_encodings::BGR8;
+      img.is_bigendian = 0;
+      img.step = static_cast<uint32_t>(image.cols * 3);
+      img.data.resize(size_t(img.step) * image.rows);
+      for (int r = 0; r < image.rows; ++r)
+        std::memcpy(&img.data[size_t(r) * img.step], image.ptr(r), img.step);
+      bag.write(image_topic, stamp, img);
+    } else {
+      sensor_msgs::CompressedImage img;
+      img.header = header;
+      img.format = "bgr8; " + o.image_format + " compressed bgr8";
+      if (!cv::imencode("." + o.image_format, image, img.data, encode_params)) {
+        std::cerr << "sequence_to_bag: cannot encode " << f.image << " as " << o.image_format << "\n";
+        return 1;
+      }
+      bag.write(image_topic, stamp, img);
+    }
     bag.write(info_topic, stamp, cameraInfo(seq.camera, header));
 
     tf2_msgs::TFMessage tf;
@@ -186,7 +216,7 @@ int main(int argc, char** argv) {
     ++written;
   }
   bag.close();
-  std::printf("wrote %d frames of %s to %s (%s, %s, /tf, %s)\n", written, o.sequence.c_str(), o.output.c_str(),
-              image_topic.c_str(), info_topic.c_str(), o.ground_truth_topic.c_str());
+  std::printf("wrote %d frames of %s to %s (%s %s, %s, /tf, %s)\n", written, o.sequence.c_str(), o.output.c_str(),
+              o.image_format.c_str(), image_topic.c_str(), info_topic.c_str(), o.ground_truth_topic.c_str());
   return 0;
 }

@@ -1,5 +1,6 @@
 // sequence_to_bag (issue 3): a bag written from a tiny rendered sequence reads
-// back with the right topics, counts, stamps, CameraInfo, tf and ground truth.
+// back with the right topics, counts, stamps, CameraInfo, tf and ground truth;
+// in jpeg/png mode the images are CompressedImage that decode to the frames.
 // rosbag reads and writes without a master, so this is a plain gtest.
 #include <gtest/gtest.h>
 
@@ -9,11 +10,15 @@
 #include <filesystem>
 #include <map>
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/core.hpp>
 #include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <tf2_msgs/TFMessage.h>
 
@@ -42,7 +47,7 @@ TEST(BagToolTest, WrittenBagReadsBackWithTopicsStampsAndCameraInfo) {
 
   const fs::path bag_path = root / "out.bag";
   const std::string command = std::string(CPT_SEQUENCE_TO_BAG) + " --sequence " + (root / "seq").string() +
-                              " --output " + bag_path.string() + " --camera-ns /cam > /dev/null";
+                              " --output " + bag_path.string() + " --camera-ns /cam --image-format raw > /dev/null";
   ASSERT_EQ(std::system(command.c_str()), 0) << command;
 
   rosbag::Bag bag(bag_path.string(), rosbag::bagmode::Read);
@@ -132,6 +137,139 @@ TEST(BagToolTest, WrittenBagReadsBackWithTopicsStampsAndCameraInfo) {
   EXPECT_EQ(counts["/tf"], 5);
   EXPECT_EQ(counts["/ground_truth/cuboids"], 5);
   EXPECT_EQ(counts.size(), 4u);
+  fs::remove_all(root);
+}
+
+namespace {
+
+struct CompressedReadBack {
+  std::map<std::string, int> counts;
+  std::vector<sensor_msgs::CompressedImage> images;  // in bag order
+  std::vector<ros::Time> bag_times;
+};
+
+// Renders a 64x48, 5-frame sequence into `root`/seq, runs sequence_to_bag with
+// `extra_args` and reads the CompressedImage messages back.
+CompressedReadBack writeAndRead(const fs::path& root, const std::string& extra_args, Sequence* seq) {
+  CompressedReadBack out;
+  fs::remove_all(root);
+  render::RenderOptions o;
+  o.width = 64;
+  o.height = 48;
+  o.num_frames = 5;
+  o.num_objects = 2;
+  std::string error;
+  EXPECT_TRUE(render::renderSequenceToFolder(o, 11, (root / "seq").string(), "seq", render::WriteOptions(), nullptr,
+                                             &error))
+      << error;
+  EXPECT_TRUE(loadSequence((root / "seq").string(), seq, &error)) << error;
+  const fs::path bag_path = root / "out.bag";
+  const std::string command = std::string(CPT_SEQUENCE_TO_BAG) + " --sequence " + (root / "seq").string() +
+                              " --output " + bag_path.string() + " --camera-ns /cam " + extra_args + " > /dev/null";
+  EXPECT_EQ(std::system(command.c_str()), 0) << command;
+  rosbag::Bag bag(bag_path.string(), rosbag::bagmode::Read);
+  for (const rosbag::MessageInstance& m : rosbag::View(bag)) {
+    ++out.counts[m.getTopic()];
+    if (auto img = m.instantiate<sensor_msgs::CompressedImage>()) {
+      out.images.push_back(*img);
+      out.bag_times.push_back(m.getTime());
+    }
+  }
+  bag.close();
+  return out;
+}
+
+cv::Mat decode(const sensor_msgs::CompressedImage& m) {
+  return cv::imdecode(cv::Mat(1, int(m.data.size()), CV_8UC1, const_cast<uint8_t*>(m.data.data())), cv::IMREAD_COLOR);
+}
+
+}  // namespace
+
+// Default format: JPEG on <ns>/image_raw/compressed, compressed_image_transport's
+// format string, the frames' stamps, and images close to the rendered frames.
+TEST(BagToolTest, DefaultJpegBagHoldsCompressedImagesThatDecodeToTheFrames) {
+  const fs::path root = fs::temp_directory_path() / ("cpt_bag_tool_jpeg_" + std::to_string(::getpid()));
+  Sequence seq;
+  const CompressedReadBack r = writeAndRead(root, "", &seq);
+  ASSERT_EQ(seq.frames.size(), 5u);
+  EXPECT_EQ(r.counts.count("/cam/image_raw"), 0u) << "raw images written in jpeg mode";
+  EXPECT_EQ(r.counts.at("/cam/image_raw/compressed"), 5);
+  EXPECT_EQ(r.counts.at("/cam/camera_info"), 5);
+  EXPECT_EQ(r.counts.at("/tf"), 5);
+  EXPECT_EQ(r.counts.at("/ground_truth/cuboids"), 5);
+  EXPECT_EQ(r.counts.size(), 4u);
+  ASSERT_EQ(r.images.size(), 5u);
+  for (size_t i = 0; i < r.images.size(); ++i) {
+    const sensor_msgs::CompressedImage& m = r.images[i];
+    EXPECT_EQ(m.format, "bgr8; jpeg compressed bgr8");
+    EXPECT_EQ(m.header.frame_id, "camera_color_optical_frame");
+    EXPECT_NEAR(m.header.stamp.toSec(), 1700000000.0 + i / 30.0, 1e-6);
+    EXPECT_EQ(r.bag_times[i], m.header.stamp);
+    EXPECT_EQ(m.header.seq, uint32_t(seq.frames[i].index));
+    ASSERT_GE(m.data.size(), 2u);
+    EXPECT_EQ(m.data[0], 0xFF);  // JPEG SOI marker
+    EXPECT_EQ(m.data[1], 0xD8);
+    const cv::Mat decoded = decode(m);
+    ASSERT_FALSE(decoded.empty()) << "frame " << i << " does not decode";
+    EXPECT_EQ(decoded.cols, 64);
+    EXPECT_EQ(decoded.rows, 48);
+    EXPECT_EQ(decoded.type(), CV_8UC3);
+    const cv::Mat source = cv::imread((root / "seq" / seq.frames[i].image).string(), cv::IMREAD_COLOR);
+    ASSERT_EQ(source.size(), decoded.size());
+    // Quality 90: lossy, but every channel within a few grey levels on average.
+    const cv::Scalar mean_abs = cv::mean(cv::abs(cv::Mat_<cv::Vec3s>(source) - cv::Mat_<cv::Vec3s>(decoded)));
+    for (int c = 0; c < 3; ++c) EXPECT_LT(mean_abs[c], 6.0) << "frame " << i << " channel " << c;
+  }
+  fs::remove_all(root);
+}
+
+// PNG is lossless: the decoded image equals the rendered frame bit for bit.
+TEST(BagToolTest, PngBagDecodesToTheExactFrames) {
+  const fs::path root = fs::temp_directory_path() / ("cpt_bag_tool_png_" + std::to_string(::getpid()));
+  Sequence seq;
+  const CompressedReadBack r = writeAndRead(root, "--image-format png", &seq);
+  EXPECT_EQ(r.counts.at("/cam/image_raw/compressed"), 5);
+  ASSERT_EQ(r.images.size(), 5u);
+  for (size_t i = 0; i < r.images.size(); ++i) {
+    EXPECT_EQ(r.images[i].format, "bgr8; png compressed bgr8");
+    const cv::Mat decoded = decode(r.images[i]);
+    const cv::Mat source = cv::imread((root / "seq" / seq.frames[i].image).string(), cv::IMREAD_COLOR);
+    ASSERT_FALSE(decoded.empty());
+    ASSERT_EQ(decoded.size(), source.size());
+    EXPECT_EQ(cv::norm(source, decoded, cv::NORM_INF), 0.0) << "frame " << i;
+  }
+  fs::remove_all(root);
+}
+
+// A lower JPEG quality gives smaller images (the option reaches the encoder).
+TEST(BagToolTest, JpegQualityOptionChangesTheEncodedSize) {
+  const fs::path root = fs::temp_directory_path() / ("cpt_bag_tool_q_" + std::to_string(::getpid()));
+  Sequence seq;
+  auto totalBytes = [](const CompressedReadBack& r) {
+    size_t bytes = 0;
+    for (const auto& m : r.images) bytes += m.data.size();
+    return bytes;
+  };
+  const size_t low = totalBytes(writeAndRead(root, "--jpeg-quality 20", &seq));
+  const size_t high = totalBytes(writeAndRead(root, "--image-format jpeg --jpeg-quality 98", &seq));
+  EXPECT_GT(low, 0u);
+  EXPECT_LT(low, high);
+  fs::remove_all(root);
+}
+
+// Unknown formats and out-of-range qualities are refused (exit 2), no bag written.
+TEST(BagToolTest, RefusesUnknownImageFormatAndBadQuality) {
+  const fs::path root = fs::temp_directory_path() / ("cpt_bag_tool_bad_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  fs::create_directories(root);
+  for (const std::string args : {"--image-format webp", "--jpeg-quality 0", "--jpeg-quality 101"}) {
+    const fs::path bag_path = root / "bad.bag";
+    const std::string command = std::string(CPT_SEQUENCE_TO_BAG) + " --sequence " + root.string() + " --output " +
+                                bag_path.string() + " " + args + " 2> /dev/null";
+    const int status = std::system(command.c_str());
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2) << command;
+    EXPECT_FALSE(fs::exists(bag_path)) << command;
+  }
   fs::remove_all(root);
 }
 
