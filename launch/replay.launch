@@ -16,10 +16,17 @@
   <arg name="fixed_frame" default="world"/>
 
   <arg name="loop_flag" value="$(eval '-l' if loop else '')"/>
+  <!-- true: the bag has $(arg camera)/image_raw/compressed only (scripts/make_demo_bag.sh). -->
+  <arg name="compressed" default="true"/>
   <param name="use_sim_time" value="true"/>
   <node pkg="rosbag" type="play" name="player" output="screen"
         args="--clock -d $(arg delay) -r $(arg rate) $(arg loop_flag) $(arg bag)"/>
 
+  <!-- The demo bag stores JPEG (image_raw/compressed): decode it in the tracker's manager. -->
+  <include if="$(arg compressed)" file="$(find centerpose_track)/launch/decompress.launch">
+    <arg name="camera" value="$(arg camera)"/>
+    <arg name="manager" value="centerpose_tracker_manager"/>
+  </include>
   <include file="$(find centerpose_track)/launch/tracker.launch">
     <arg name="camera" value="$(arg camera)"/>
     <arg name="config" value="$(arg config)"/>
