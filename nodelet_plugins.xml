@@ -6,4 +6,11 @@
       publishes their 6-DoF poses, dimensions, track ids and tf frames.
     </description>
   </class>
+  <class name="centerpose_track/DecompressNodelet" type="centerpose_track::DecompressNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>
+      Decodes sensor_msgs/CompressedImage (JPEG or PNG, e.g. from the demo bag)
+      on in/compressed into a bgr8 sensor_msgs/Image on out, keeping the header.
+    </description>
+  </class>
 </library>
