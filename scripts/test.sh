@@ -14,6 +14,8 @@ CPT_WITH_TRAINING=1 bash "$REPO/scripts/install_deps.sh"
 # into setup_cached.sh; configuring again fixes the rostest Python environment.
 bash "$REPO/scripts/build.sh" --force-cmake
 bash "$REPO/scripts/build.sh" tests
+# The demo bag (generated, a few seconds) feeds the replay rostests.
+bash "$REPO/scripts/make_demo_bag.sh"
 rm -rf "$WS/build/test_results"
 status=0
 bash "$REPO/scripts/build.sh" run_tests -j1 || status=$?
