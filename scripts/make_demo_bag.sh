@@ -31,9 +31,10 @@ settings() {
     "$REPO"/src/io/*.cpp 2>/dev/null | cksum
 }
 wanted=$(settings)
+megabytes() { awk "BEGIN{printf \"%.1f MB\", $(stat -c %s "$1") / 1e6}"; }
 if [ "${CPT_DEMO_FORCE:-0}" != 1 ] && [ -f "$OUT" ] && [ -d "$SEQ_ROOT/seq_0000" ] && [ -f "$STAMP" ] \
    && [ "$(cat "$STAMP")" = "$wanted" ]; then
-  echo "demo bag: $OUT is up to date ($(du -h "$OUT" | cut -f1), $FRAMES frames $SIZE $FORMAT, seed $SEED)"
+  echo "demo bag: $OUT is up to date ($(megabytes "$OUT"), $FRAMES frames $SIZE $FORMAT, seed $SEED)"
   exit 0
 fi
 
@@ -55,7 +56,7 @@ mv -f "$OUT.tmp" "$OUT"
 echo "$wanted" > "$STAMP"
 end=$(date +%s.%N)
 bytes=$(stat -c %s "$OUT")
-echo "demo bag: $OUT ($(awk "BEGIN{printf \"%.1f\", $bytes / 1e6}") MB, $FRAMES frames ${SIZE} $FORMAT," \
+echo "demo bag: $OUT ($(megabytes "$OUT"), $FRAMES frames ${SIZE} $FORMAT," \
      "seed $SEED, $(awk "BEGIN{printf \"%.1f\", $end - $start}") s)"
 if [ "$bytes" -ge 10000000 ]; then
   echo "warning: the demo bag is $bytes bytes, over the 10 MB target" >&2
