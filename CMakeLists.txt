@@ -35,25 +35,26 @@ catkin_package(
 # ---------------------------------------------------------------------------
 set(CPT_CORE_INCLUDES ${PROJECT_SOURCE_DIR}/include ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
-# One library per folder of src/; a folder with no sources yet gives an
-# interface library so that the targets linking it still configure.
-function(cpt_ros_free_library name folder)
-  file(GLOB sources CONFIGURE_DEPENDS ${folder}/*.cpp)
-  if(sources)
-    add_library(${name} ${sources})
-    target_include_directories(${name} PUBLIC ${CPT_CORE_INCLUDES})
-    target_link_libraries(${name} PUBLIC ${ARGN})
-  else()
-    add_library(${name} INTERFACE)
-    target_include_directories(${name} INTERFACE ${CPT_CORE_INCLUDES})
-    target_link_libraries(${name} INTERFACE ${ARGN})
-  endif()
-endfunction()
+# One library per folder of src/.
+file(GLOB CPT_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
+add_library(centerpose_track_core ${CPT_CORE_SOURCES})
+target_include_directories(centerpose_track_core PUBLIC ${CPT_CORE_INCLUDES})
+target_link_libraries(centerpose_track_core PUBLIC ${OpenCV_LIBS})
 
-cpt_ros_free_library(centerpose_track_core src/core ${OpenCV_LIBS})
-cpt_ros_free_library(centerpose_track_io src/io centerpose_track_core nlohmann_json::nlohmann_json)
-cpt_ros_free_library(centerpose_track_eval src/eval centerpose_track_core centerpose_track_io)
-cpt_ros_free_library(centerpose_track_render src/render centerpose_track_core centerpose_track_io)
+file(GLOB CPT_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
+add_library(centerpose_track_io ${CPT_IO_SOURCES})
+target_include_directories(centerpose_track_io PUBLIC ${CPT_CORE_INCLUDES})
+target_link_libraries(centerpose_track_io PUBLIC centerpose_track_core nlohmann_json::nlohmann_json)
+
+file(GLOB CPT_EVAL_SOURCES CONFIGURE_DEPENDS src/eval/*.cpp)
+add_library(centerpose_track_eval ${CPT_EVAL_SOURCES})
+target_include_directories(centerpose_track_eval PUBLIC ${CPT_CORE_INCLUDES})
+target_link_libraries(centerpose_track_eval PUBLIC centerpose_track_core centerpose_track_io)
+
+file(GLOB CPT_RENDER_SOURCES CONFIGURE_DEPENDS src/render/*.cpp)
+add_library(centerpose_track_render ${CPT_RENDER_SOURCES})
+target_include_directories(centerpose_track_render PUBLIC ${CPT_CORE_INCLUDES})
+target_link_libraries(centerpose_track_render PUBLIC centerpose_track_core centerpose_track_io)
 
 set(CPT_ROS_FREE_LIBS centerpose_track_core centerpose_track_io centerpose_track_eval centerpose_track_render)
 
