@@ -19,7 +19,8 @@ RATE=${CPT_DEMO_RATE:-1.0}
 
 [ "${CPT_SKIP_INSTALL:-0}" = 1 ] || CPT_WITH_RVIZ=1 bash "$REPO/scripts/install_deps.sh"
 bash "$REPO/scripts/build.sh"
-[ -f "$BAG" ] || bash "$REPO/scripts/make_demo_bag.sh"
+# Returns at once when the bag is up to date.
+[ -n "${CPT_DEMO_BAG:-}" ] || bash "$REPO/scripts/make_demo_bag.sh"
 [ -f "$MODEL" ] || { echo "[demo] no model at $MODEL (the shipped one is models/box.onnx)" >&2; exit 1; }
 
 # shellcheck disable=SC1091
