@@ -28,7 +28,7 @@ tail -1 "$WS/test_results.txt"
 
 if [ -d "$REPO/training/tests" ]; then
   echo "------------------------ training unit tests (python) ------------------------"
-  (cd "$REPO/training" && /usr/bin/python3 -m unittest discover -s tests -t . 2>&1 | tail -5) || status=1
+  (cd "$REPO" && /usr/bin/python3 -m unittest discover -s training/tests 2>&1 | tail -5) || status=1
 fi
 echo "total time: $(( $(date +%s) - start )) s, exit $status"
 exit $status
