@@ -70,7 +70,7 @@ core:
   max_age: 5                   # frames a track coasts unmatched before it dies
   confirm_hits: 2              # matched frames before a track is CONFIRMED
   velocity_variance_px2: 20.0  # R of the corner velocity measurement [px^2]
-  process_noise_px2: 1.0       # Kalman process noise Q (position, velocity) [px^2]
+  process_noise_px2: 0.05      # Kalman process noise Q (position, velocity) [px^2]; lower (0.01) = smoother for a static scene and steady camera, higher = follows a fast camera
   confidence_a: 9.0            # corner confidence k(sigma) (SPEC 4.7): k = 0 at a [px]
   confidence_b: 3.0            #   k = 1 - c at b [px]
   confidence_c: 0.15

@@ -43,6 +43,11 @@ void usage() {
          "  --noisy-rot-deg DEG   rotation std (default 5)\n"
          "  --noisy-trans-m M     translation std per axis (default 0.03)\n"
          "  --noisy-seed S        (default 7)\n"
+         " tracker (CoreParams, SPEC 4; defaults as in params.h):\n"
+         "  --process-noise PX2   Kalman process noise Q\n"
+         "  --vis-thresh F        detection score threshold\n"
+         "  --new-thresh F        track birth threshold\n"
+         "  --association NAME    greedy or hungarian\n"
          " simulated network:\n"
          "  --sim-seed S          (default 1; sequence i uses S + i, the same in every row)\n"
          "  --sim-input-size PX   network input side (default 512)\n"
@@ -110,6 +115,10 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--sim-miss") r.sim.miss_probability = std::stod(value());
     else if (a == "--sim-corner-miss") r.sim.heatmap_corner_miss_probability = std::stod(value());
     else if (a == "--sim-false-peak") r.sim.false_peak_probability = std::stod(value());
+    else if (a == "--process-noise") r.core.process_noise_px2 = std::stod(value());
+    else if (a == "--vis-thresh") r.core.vis_thresh = std::stod(value());
+    else if (a == "--new-thresh") r.core.new_thresh = std::stod(value());
+    else if (a == "--association") r.core.association = value() == "hungarian" ? AssociationMethod::kHungarian : AssociationMethod::kGreedy;
     else if (a == "-h" || a == "--help") return false;
     else throw std::runtime_error("unknown option " + a);
   }

@@ -31,7 +31,11 @@ struct CoreParams {
   int max_age = 5;                   // frames a track may coast unmatched
   int confirm_hits = 2;              // hits before a tentative track is confirmed
   double velocity_variance_px2 = 20.0;  // R_velocity
-  double process_noise_px2 = 1.0;    // Q diagonal (position and velocity)
+  // Q diagonal (position and velocity). SPEC 4.5 starts from Q = I and says tune
+  // it: on held-out rendered hand-held sequences with the simulated network,
+  // 1.0 / 0.1 / 0.05 / 0.01 gave 2D error 0.0047 / 0.0044 / 0.0046 / 0.0064 and
+  // consistency 0.78 / 0.83 / 0.84 / 0.87: 0.05 balances smoothing and lag.
+  double process_noise_px2 = 0.05;
   // Corner confidence k = max(1 - c^((a - sigma)/(a - b)), 0) (SPEC 4.7).
   double confidence_a = 9.0;
   double confidence_b = 3.0;
