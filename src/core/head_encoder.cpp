@@ -168,12 +168,12 @@ EncodedObject HeadEncoder::encodeObject(const EncoderObject& o, const Letterbox&
     for (int k = 0; k < 3; ++k) u.at(k, cy, cx) = log_var;
   }
 
-  // 9. Tracking: previous minus current, only for objects seen in the previous
-  // frame (the previous annotation goes through the same steps 1-2).
+  // 9. Tracking: previous minus current, for objects in the previous frame's
+  // annotation whatever their visible fraction there (as the training targets).
   if (options_.tracking_heads && prev) {
     std::array<Eigen::Vector2d, kNumCorners> q_prev;
     Eigen::Vector2d pmin, pmax;
-    if (boxInCells(*prev, L, W, H, options_.min_visible_fraction, &q_prev, &pmin, &pmax)) {
+    if (boxInCells(*prev, L, W, H, /*min_visible_fraction=*/0.0, &q_prev, &pmin, &pmax)) {
       const Eigen::Vector2d c_prev = 0.5 * (pmin + pmax);
       HeadTensor& t = heads->get(head::kTracking);
       t.at(0, cy, cx) = float(c_prev.x() - cx);

@@ -50,14 +50,16 @@ def frame_object(oid, kp, visible):
 def write_sequence(folder):
     """Frame 0: objects 1 and 2. Frame 1: object 1 (inside), 2 (partly left of and
     below the image), 3 (visible_fraction 0.05: skipped) and 4 (absent from frame 0:
-    no tracking target); all moved a little."""
+    no tracking target); all moved a little. Object 2 has visible_fraction 0.05 in
+    frame 0, which does not remove its tracking target in frame 1."""
     dims = {1: [0.5, 0.7, 0.4], 2: [0.9, 0.6, 0.8], 3: [0.4, 0.4, 0.4], 4: [0.3, 0.5, 0.6]}
     poses = [  # frame -> id -> (yaw, t)
         {1: (0.40, [0.13, -0.07, 2.6]), 2: (1.10, [-1.21, 0.53, 2.3])},
         {1: (0.47, [0.17, -0.05, 2.55]), 2: (1.04, [-1.25, 0.56, 2.35]), 3: (0.2, [0.6, -0.4, 3.1]),
          4: (2.3, [0.81, 0.31, 2.9])},
     ]
-    visible = {1: 0.93, 2: 0.41, 3: 0.05, 4: 0.77}
+    # Object 2 is barely visible in frame 0: it still gets tracking targets in frame 1.
+    visible = [{1: 0.93, 2: 0.05}, {1: 0.93, 2: 0.41, 3: 0.05, 4: 0.77}]
     os.makedirs(os.path.join(folder, "images"), exist_ok=True)
     ann = dict(format="centerpose_track/sequence", version=1, name="match", category="box",
                image_width=WIDTH, image_height=HEIGHT, frame_rate=30.0,
@@ -69,7 +71,7 @@ def write_sequence(folder):
         name = f"images/{f:06d}.png"
         cv2.imwrite(os.path.join(folder, name), np.zeros((HEIGHT, WIDTH, 3), np.uint8))
         ann["frames"].append(dict(index=f, image=name, stamp=f / 30.0, T_world_camera=np.eye(4).ravel().tolist(),
-                                  objects=[frame_object(i, project_cuboid(dims[i], yaw, t), visible[i])
+                                  objects=[frame_object(i, project_cuboid(dims[i], yaw, t), visible[f][i])
                                            for i, (yaw, t) in objs.items()]))
     with open(os.path.join(folder, "annotation.json"), "w") as fobj:
         json.dump(ann, fobj)
