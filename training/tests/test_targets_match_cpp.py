@@ -143,7 +143,9 @@ class TargetsMatchCppTest(unittest.TestCase):
     def test_frame_as_its_own_previous(self):
         py, cpp = self.encode_both(0, 0)
         self.assert_heads_match(py, cpp)
-        self.assertEqual(int(cpp["tracking_mask"].sum()), 2)
+        # Object 2 (visible_fraction 0.05 in frame 0) is not encoded at all.
+        self.assertEqual(int(cpp["reg_mask"].sum()), 1)
+        self.assertEqual(int(cpp["tracking_mask"].sum()), 1)
         self.assertLess(np.abs(cpp["tracking_hp"]).max(), 1e-6)
 
 
