@@ -30,6 +30,8 @@ def parse_args(argv=None):
     p.add_argument("--backbone", default="small", choices=sorted(M.PRESETS))
     p.add_argument("--input-size", type=int, default=256)
     p.add_argument("--steps", type=int, default=5000)
+    p.add_argument("--resume-from", default=None,
+                   help="checkpoint to start from when the run folder has none (default: from scratch)")
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--lr", type=float, default=5e-4, help="Adam learning rate after warm-up")
     p.add_argument("--warmup", type=int, default=200, help="linear warm-up steps")
@@ -146,12 +148,15 @@ def train(a):
     net = M.CenterPoseTrackNet(a.backbone, num_categories=len(dataset.categories))
     opt = torch.optim.Adam(net.parameters(), lr=a.lr)
     step, history = 0, []
-    if os.path.isfile(ckpt_path):
-        ckpt = torch.load(ckpt_path, map_location="cpu")
+    start_from = ckpt_path if os.path.isfile(ckpt_path) else a.resume_from
+    if start_from:
+        # The run's own checkpoint first; else --resume-from (e.g. the committed
+        # checkpoint of the shipped model, so a later session continues it).
+        ckpt = torch.load(start_from, map_location="cpu")
         net.load_state_dict(ckpt["model"])
         opt.load_state_dict(ckpt["optimizer"])
         step, history = ckpt["step"], ckpt["history"]
-        print(f"resumed from {ckpt_path} at step {step}", flush=True)
+        print(f"resumed from {start_from} at step {step}", flush=True)
     print(f"{len(dataset)} samples in {len(dataset.sequences)} sequences, {M.count_parameters(net) / 1e6:.2f} M "
           f"parameters, input {a.input_size}, batch {a.batch_size}, {a.steps} steps -> {out}", flush=True)
 
