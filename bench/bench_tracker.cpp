@@ -19,15 +19,7 @@ namespace {
 
 constexpr int kCycle = 64;  // frames of precomputed input, a closed motion loop
 
-CameraIntrinsics camera() {
-  CameraIntrinsics cam;
-  cam.width = 640;
-  cam.height = 480;
-  cam.fx = cam.fy = 500;
-  cam.cx = 320;
-  cam.cy = 240;
-  return cam;
-}
+CameraIntrinsics camera() { return CameraIntrinsics::pinhole(640, 480, 500, 320, 240); }
 
 const Eigen::Vector3d kDims(0.8, 1.0, 0.6);
 

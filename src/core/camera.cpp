@@ -7,6 +7,16 @@
 
 namespace centerpose_track {
 
+CameraIntrinsics CameraIntrinsics::pinhole(int width, int height, double focal_px, double cx, double cy) {
+  CameraIntrinsics camera;
+  camera.width = width;
+  camera.height = height;
+  camera.fx = camera.fy = focal_px;
+  camera.cx = cx;
+  camera.cy = cy;
+  return camera;
+}
+
 bool CameraIntrinsics::isValid() const {
   return width > 0 && height > 0 && std::isfinite(fx) && std::isfinite(fy) && fx > 0.0 &&
          fy > 0.0 && std::isfinite(cx) && std::isfinite(cy);

@@ -20,15 +20,7 @@ Eigen::Isometry3d pose(const Eigen::Vector3d& t, double angle_rad = 0.0,
   return T;
 }
 
-CameraIntrinsics testCamera() {
-  CameraIntrinsics c;
-  c.width = 640;
-  c.height = 480;
-  c.fx = c.fy = 500;
-  c.cx = 320;
-  c.cy = 240;
-  return c;
-}
+CameraIntrinsics testCamera() { return CameraIntrinsics::pinhole(640, 480, 500, 320, 240); }
 
 // A perfect prediction of a ground truth: relative units, same keypoints.
 EvalPrediction perfectPrediction(const EvalGroundTruth& gt, int track_id, double score) {

@@ -18,15 +18,7 @@ using namespace centerpose_track;
 
 namespace {
 
-CameraIntrinsics testCamera() {
-  CameraIntrinsics cam;
-  cam.width = 640;
-  cam.height = 480;
-  cam.fx = cam.fy = 500;
-  cam.cx = 320;
-  cam.cy = 240;
-  return cam;
-}
+CameraIntrinsics testCamera() { return CameraIntrinsics::pinhole(640, 480, 500, 320, 240); }
 
 const Eigen::Vector3d kDimensionsM(0.16, 0.2, 0.12);
 

@@ -22,15 +22,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-CameraIntrinsics smallCamera() {
-  CameraIntrinsics c;
-  c.width = 160;
-  c.height = 120;
-  c.fx = c.fy = 150;
-  c.cx = 79.5;
-  c.cy = 59.5;
-  return c;
-}
+CameraIntrinsics smallCamera() { return CameraIntrinsics::pinhole(160, 120, 150, 79.5, 59.5); }
 
 // A quad facing the camera (normal -z) at depth z, covering x, y in [-s, s].
 TexturedQuad facingQuad(double z, double s, cv::Vec3b colour, uint16_t label) {

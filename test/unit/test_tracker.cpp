@@ -18,15 +18,7 @@ using namespace centerpose_track;
 
 namespace {
 
-CameraIntrinsics testCamera() {
-  CameraIntrinsics cam;
-  cam.width = 640;
-  cam.height = 480;
-  cam.fx = cam.fy = 500;
-  cam.cx = 320;
-  cam.cy = 240;
-  return cam;
-}
+CameraIntrinsics testCamera() { return CameraIntrinsics::pinhole(640, 480, 500, 320, 240); }
 
 // Upright object (object y up = camera -y) seen slightly from above, turned by yaw.
 Eigen::Isometry3d uprightPose(const Eigen::Vector3d& t, double yaw) {

@@ -19,6 +19,10 @@ struct CameraIntrinsics {
   // OpenCV order (k1, k2, p1, p2[, k3...]); empty = no distortion.
   std::vector<double> distortion;
 
+  // An ideal pinhole camera (square pixels, no distortion) with the principal
+  // point at (cx, cy).
+  static CameraIntrinsics pinhole(int width, int height, double focal_px, double cx, double cy);
+
   // Fails on zero or non-finite focal lengths and empty image sizes.
   bool isValid() const;
   cv::Matx33d K() const;
