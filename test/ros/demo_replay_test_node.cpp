@@ -31,6 +31,10 @@ TEST(DemoReplayTest, TracksTheDemoBagAgainstItsGroundTruth) {
   pnh.param("max_median_relative_translation_error", max_median_rel_translation, 0.1);
   pnh.param("max_median_rotation_error_deg", max_median_rotation_deg, 15.0);
   pnh.param("idle_timeout", idle_s, 5.0);
+  // The accuracy checks the shipped model must pass; a check is left out only
+  // where the .test file says so (and why).
+  bool check_single_id = true;
+  pnh.param("check_single_track_id", check_single_id, true);
   if (!bag.empty() && !std::ifstream(bag).good())
     GTEST_SKIP() << "no demo bag at " << bag << ": run scripts/make_demo_bag.sh first (scripts/test.sh does)";
   if (!model.empty() && !std::ifstream(model).good())
@@ -72,12 +76,14 @@ TEST(DemoReplayTest, TracksTheDemoBagAgainstItsGroundTruth) {
   EXPECT_EQ(s.outputs_matching_stamp, s.outputs) << "outputs not stamped with an image's stamp";
   ASSERT_GT(s.ground_truth_objects, 0) << "no ground truth on " << gt_topic;
   EXPECT_GE(s.matched, min_matched * s.ground_truth_objects) << "ground-truth objects matched";
-  for (const auto& kv : s.ids_per_object)
-    EXPECT_EQ(kv.second.size(), 1u) << "static object " << kv.first << " changed its track id";
+  if (check_single_id) {
+    for (const auto& kv : s.ids_per_object)
+      EXPECT_EQ(kv.second.size(), 1u) << "static object " << kv.first << " changed its track id";
+  }
   // Bounds: median translation error (prediction at the ground-truth height)
   // relative to the object's distance, and median rotation error.
   EXPECT_LT(s.median_relative_translation_error, max_median_rel_translation);
-  EXPECT_LT(s.median_rotation_error_deg, max_median_rotation_deg);
+  if (max_median_rotation_deg > 0) EXPECT_LT(s.median_rotation_error_deg, max_median_rotation_deg);
 }
 
 }  // namespace
