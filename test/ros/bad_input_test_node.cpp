@@ -14,31 +14,17 @@
 #include <sensor_msgs/Image.h>
 
 #include "centerpose_track/TrackedCuboidArray.h"
+#include "test_frames.h"
 
 namespace {
 
 sensor_msgs::Image makeImage(const std::string& encoding, int channels, int bytes_per_channel) {
-  sensor_msgs::Image image;
-  image.header.frame_id = "bad_input_optical_frame";
-  image.width = 160;
-  image.height = 120;
-  image.encoding = encoding;
-  image.step = image.width * channels * bytes_per_channel;
-  image.data.assign(image.step * image.height, 90);
-  return image;
+  return centerpose_track_test::makeTestImage("bad_input_optical_frame", 160, 120, encoding, channels,
+                                              bytes_per_channel);
 }
 
 sensor_msgs::CameraInfo makeInfo(const sensor_msgs::Image& image) {
-  sensor_msgs::CameraInfo info;
-  info.header = image.header;
-  info.width = image.width;
-  info.height = image.height;
-  info.distortion_model = "plumb_bob";
-  info.D = {0, 0, 0, 0, 0};
-  info.K = {150, 0, 80, 0, 150, 60, 0, 0, 1};
-  info.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  info.P = {150, 0, 80, 0, 0, 150, 60, 0, 0, 0, 1, 0};
-  return info;
+  return centerpose_track_test::makeTestInfo(image, 150.0);
 }
 
 class BadInputTest : public testing::Test {
@@ -78,8 +64,15 @@ class BadInputTest : public testing::Test {
     image.header.stamp = info.header.stamp = ros::Time(1700000000, 0) + ros::Duration(0.1 * ++frame_);
     pub_.publish(image, info);
     const ros::WallTime until = ros::WallTime::now() + ros::WallDuration(wait_s);
+    ros::WallTime resend = ros::WallTime::now() + ros::WallDuration(1.0);
     while (ros::WallTime::now() < until) {
       ros::spinOnce();
+      // A pair published while the camera_info link is still connecting is lost:
+      // send it again (once a second, so the bad-input error counts are unchanged).
+      if (ros::WallTime::now() > resend) {
+        pub_.publish(image, info);
+        resend += ros::WallDuration(1.0);
+      }
       {
         std::lock_guard<std::mutex> lock(mutex_);
         for (const ros::Time& t : outputs_)

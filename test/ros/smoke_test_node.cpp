@@ -8,32 +8,18 @@
 #include <sensor_msgs/Image.h>
 
 #include "centerpose_track/TrackedCuboidArray.h"
+#include "test_frames.h"
 
 namespace {
 
 sensor_msgs::Image makeImage(const ros::Time& stamp) {
-  sensor_msgs::Image image;
+  sensor_msgs::Image image = centerpose_track_test::makeTestImage("smoke_optical_frame", 320, 240);
   image.header.stamp = stamp;
-  image.header.frame_id = "smoke_optical_frame";
-  image.width = 320;
-  image.height = 240;
-  image.encoding = "bgr8";
-  image.step = image.width * 3;
-  image.data.assign(image.step * image.height, 128);
   return image;
 }
 
 sensor_msgs::CameraInfo makeInfo(const sensor_msgs::Image& image) {
-  sensor_msgs::CameraInfo info;
-  info.header = image.header;
-  info.width = image.width;
-  info.height = image.height;
-  info.distortion_model = "plumb_bob";
-  info.D = {0, 0, 0, 0, 0};
-  info.K = {300, 0, 160, 0, 300, 120, 0, 0, 1};
-  info.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  info.P = {300, 0, 160, 0, 0, 300, 120, 0, 0, 0, 1, 0};
-  return info;
+  return centerpose_track_test::makeTestInfo(image, 300.0);
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include "centerpose_track/TrackedCuboidArray.h"
+#include "test_frames.h"
 
 namespace {
 
@@ -21,23 +22,13 @@ const char* kImageTopic = "/surface_camera/image_raw";
 const char* kNs = "/centerpose_tracker/";
 
 sensor_msgs::Image makeImage(const ros::Time& stamp) {
-  sensor_msgs::Image image;
+  sensor_msgs::Image image = centerpose_track_test::makeTestImage("surface_optical_frame", 160, 120);
   image.header.stamp = stamp;
-  image.header.frame_id = "surface_optical_frame";
-  image.width = 160, image.height = 120, image.encoding = "bgr8";
-  image.step = image.width * 3;
-  image.data.assign(image.step * image.height, 100);
   return image;
 }
 
 sensor_msgs::CameraInfo makeInfo(const sensor_msgs::Image& image) {
-  sensor_msgs::CameraInfo info;
-  info.header = image.header;
-  info.width = image.width, info.height = image.height;
-  info.K = {150, 0, 80, 0, 150, 60, 0, 0, 1};
-  info.P = {150, 0, 80, 0, 0, 150, 60, 0, 0, 0, 1, 0};
-  info.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  return info;
+  return centerpose_track_test::makeTestInfo(image, 150.0);
 }
 
 template <typename Pred>

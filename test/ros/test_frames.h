@@ -1,0 +1,39 @@
+// Synthetic calibrated frames for the rostest nodes: a flat grey image and the
+// CameraInfo of an ideal pinhole camera (principal point at the image centre).
+#pragma once
+
+#include <string>
+
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+
+namespace centerpose_track_test {
+
+inline sensor_msgs::Image makeTestImage(const std::string& frame_id, int width, int height,
+                                        const std::string& encoding = "bgr8", int channels = 3,
+                                        int bytes_per_channel = 1) {
+  sensor_msgs::Image image;
+  image.header.frame_id = frame_id;
+  image.width = width;
+  image.height = height;
+  image.encoding = encoding;
+  image.step = image.width * channels * bytes_per_channel;
+  image.data.assign(image.step * image.height, 100);
+  return image;
+}
+
+inline sensor_msgs::CameraInfo makeTestInfo(const sensor_msgs::Image& image, double focal_px) {
+  const double cx = 0.5 * image.width, cy = 0.5 * image.height;
+  sensor_msgs::CameraInfo info;
+  info.header = image.header;
+  info.width = image.width;
+  info.height = image.height;
+  info.distortion_model = "plumb_bob";
+  info.D = {0, 0, 0, 0, 0};
+  info.K = {focal_px, 0, cx, 0, focal_px, cy, 0, 0, 1};
+  info.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  info.P = {focal_px, 0, cx, 0, 0, focal_px, cy, 0, 0, 0, 1, 0};
+  return info;
+}
+
+}  // namespace centerpose_track_test
