@@ -239,12 +239,14 @@ std::vector<EvalGroundTruth> frameGroundTruths(const Sequence& sequence, const S
 std::vector<EncoderObject> frameEncoderObjects(const Sequence& sequence, const SequenceFrame& frame) {
   std::vector<EncoderObject> objects;
   for (const FrameObject& o : frame.objects) {
+    // As the training data builds them: an id missing from the sequence's
+    // objects gets unit dimensions rather than being dropped.
     const SequenceObject* object = sequence.object(o.id);
-    if (!object) continue;
     EncoderObject e;
     e.id = o.id;
+    e.class_id = 0;
     e.keypoints_px = o.keypoints_px;
-    e.dimensions_m = object->dimensions_m;
+    e.dimensions_m = object ? object->dimensions_m : Eigen::Vector3d(1, 1, 1);
     e.visible_fraction = o.visible_fraction;
     objects.push_back(e);
   }

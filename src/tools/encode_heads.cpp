@@ -11,6 +11,7 @@
 
 #include "centerpose_track/core/head_encoder.h"
 #include "centerpose_track/core/letterbox.h"
+#include "centerpose_track/eval/evaluation_runner.h"
 #include "centerpose_track/io/sequence.h"
 
 using namespace centerpose_track;
@@ -34,21 +35,6 @@ void usage() {
          "1-row Mats named <head>_mask (wh, reg, hps, hp_offset, scale, tracking; the\n"
          "tracking mask also covers tracking_hp). The uncertainty heads are written too\n"
          "(HeadEncoder's constant log(lambda sigma^2), they have no training target).\n";
-}
-
-std::vector<EncoderObject> frameObjects(const Sequence& seq, int index) {
-  std::vector<EncoderObject> out;
-  for (const FrameObject& f : seq.frames[size_t(index)].objects) {
-    EncoderObject o;
-    o.id = f.id;
-    o.class_id = 0;
-    o.keypoints_px = f.keypoints_px;
-    o.visible_fraction = f.visible_fraction;
-    const SequenceObject* so = seq.object(f.id);
-    o.dimensions_m = so ? so->dimensions_m : Eigen::Vector3d(1, 1, 1);
-    out.push_back(o);
-  }
-  return out;
 }
 
 }  // namespace
@@ -90,8 +76,8 @@ int main(int argc, char** argv) {
   options.num_classes = 1;
   options.write_masks = true;
   const HeadEncoder encoder(options);
-  const std::vector<EncoderObject> objects = frameObjects(seq, frame);
-  const std::vector<EncoderObject> prev_objects = frameObjects(seq, previous);
+  const std::vector<EncoderObject> objects = frameEncoderObjects(seq, seq.frames[size_t(frame)]);
+  const std::vector<EncoderObject> prev_objects = frameEncoderObjects(seq, seq.frames[size_t(previous)]);
   const Heads heads = encoder.encode(objects, letterbox, &prev_objects);
 
   cv::FileStorage fs(out_path, cv::FileStorage::WRITE);

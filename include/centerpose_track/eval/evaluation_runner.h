@@ -109,7 +109,8 @@ std::unique_ptr<EvalNetwork> makeEvalNetwork(const EvaluationOptions& options, s
 // The ground truths of one frame that count (visible_fraction >= min_visible).
 std::vector<EvalGroundTruth> frameGroundTruths(const Sequence& sequence, const SequenceFrame& frame,
                                                double min_visible);
-// The simulated network's input for one frame.
+// The HeadEncoder objects of one frame (the simulated network's input and the
+// training targets' objects: class 0, unit dimensions for an unknown id).
 std::vector<EncoderObject> frameEncoderObjects(const Sequence& sequence, const SequenceFrame& frame);
 
 // Tracker inits from one frame's ground truth (relative units: translation and
