@@ -95,7 +95,7 @@ class SequenceDataset(Dataset):
     """Samples (image, pre_img, pre_hm, pre_hm_hp, targets) from sequence folders."""
 
     def __init__(self, roots, input_size=256, augment=True, max_frame_gap=3, prior=PriorNoiseParams(),
-                 scale_range=0.15, shift_frac=0.1, flip_prob=0.5, colour=0.2, empty_prior_prob=0.05, seed=0):
+                 scale_range=0.15, shift_frac=0.1, flip_prob=0.5, colour=0.2, empty_prior_prob=0.35, seed=0):
         roots = [roots] if isinstance(roots, str) else list(roots)
         self.sequences = [load_sequence(f) for r in roots for f in list_sequences(r)]
         if not self.sequences:
@@ -146,6 +146,9 @@ class SequenceDataset(Dataset):
         # 3. Targets (docs/head_targets.md) at stride 4.
         targets = encode_targets(objs, prev_objs, affine, s, num_categories=len(self.categories))
         # 4. Prior heatmaps from the previous frame's ground truth with simulated errors.
+        # Some samples get none: the same network runs frame by frame (and on a
+        # track's first frame) with zero priors, and without this it learns to copy
+        # the prior's corners instead of reading them from the image.
         if rng.random() < self.empty_prior_prob:
             pre_hm = np.zeros((1, s, s), np.float32)
             pre_hm_hp = np.zeros((8, s, s), np.float32)

@@ -43,16 +43,23 @@ def parse_args(argv=None):
     p.add_argument("--checkpoint-every", type=int, default=250)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-augment", action="store_true")
+    p.add_argument("--empty-prior-prob", type=float, default=0.35,
+                   help="fraction of samples whose prior heatmaps are all zero (frame-by-frame mode)")
     p.add_argument("--export-dir", default=os.path.join(REPO, "models"), help="where the ONNX + YAML go at the end")
     p.add_argument("--no-export", action="store_true")
     # Data generation (only when --data is missing or empty).
     p.add_argument("--renderer", default=None, help="render_sequences binary (default: found in the catkin workspace)")
-    p.add_argument("--render-sequences", type=int, default=120)
-    p.add_argument("--render-frames", type=int, default=50)
+    # Many short sequences: a scene is what the network must generalise over
+    # (120 scenes x 50 frames overfit: held-out corner error 3x the training one),
+    # and |k - t| < 3 needs only a few frames per scene.
+    p.add_argument("--render-sequences", type=int, default=6000)
+    p.add_argument("--render-frames", type=int, default=8)
     p.add_argument("--render-width", type=int, default=320)
     p.add_argument("--render-height", type=int, default=240)
     p.add_argument("--render-objects", type=int, default=2)
-    p.add_argument("--render-seed", type=int, default=1)
+    p.add_argument("--render-seed", type=int, default=1000, help="sequence i uses seed S + i")
+    p.add_argument("--render-jpeg-quality", type=int, default=92, help="0: PNG images (8x the disk)")
+    p.add_argument("--render-processes", type=int, default=2, help="renderer processes in parallel")
     return p.parse_args(argv)
 
 
@@ -76,11 +83,26 @@ def ensure_data(a):
         return
     renderer = find_renderer(a.renderer)
     tmp = a.data.rstrip("/") + ".partial"  # renamed when complete, so a kill cannot leave half a data set
-    cmd = [renderer, "--output", tmp, "--sequences", str(a.render_sequences), "--frames", str(a.render_frames),
-           "--width", str(a.render_width), "--height", str(a.render_height), "--seed", str(a.render_seed),
-           "--objects", str(a.render_objects)]
-    print("rendering training data: " + " ".join(cmd), flush=True)
-    subprocess.run(cmd, check=True)
+    # P renderer processes, each on a contiguous block of seeds; its folders are
+    # then renamed to seq_<global index>, so the result equals one single render.
+    n, procs = a.render_sequences, max(1, min(a.render_processes, a.render_sequences))
+    starts = [n * i // procs for i in range(procs + 1)]
+    jobs = []
+    for i in range(procs):
+        cmd = [renderer, "--output", os.path.join(tmp, f"part{i}"), "--sequences", str(starts[i + 1] - starts[i]),
+               "--frames", str(a.render_frames), "--width", str(a.render_width), "--height", str(a.render_height),
+               "--seed", str(a.render_seed + starts[i]), "--objects", str(a.render_objects), "--quiet"]
+        if a.render_jpeg_quality > 0:
+            cmd += ["--jpeg", "--jpeg-quality", str(a.render_jpeg_quality)]
+        print("rendering training data: " + " ".join(cmd), flush=True)
+        jobs.append(subprocess.Popen(cmd))
+    if any(j.wait() != 0 for j in jobs):
+        raise RuntimeError("render_sequences failed")
+    for i in range(procs):
+        part = os.path.join(tmp, f"part{i}")
+        for j, folder in enumerate(sorted(os.listdir(part))):
+            os.replace(os.path.join(part, folder), os.path.join(tmp, f"seq_{starts[i] + j:05d}"))
+        os.rmdir(part)
     if os.path.isdir(a.data):
         os.rmdir(a.data)  # exists but holds no sequence
     os.replace(tmp, a.data)
@@ -140,7 +162,8 @@ def train(a):
     os.makedirs(out, exist_ok=True)
     ckpt_path = os.path.join(out, "last.pt")
     ensure_data(a)
-    dataset = SequenceDataset(a.data, a.input_size, augment=not a.no_augment, seed=a.seed)
+    dataset = SequenceDataset(a.data, a.input_size, augment=not a.no_augment, seed=a.seed,
+                              empty_prior_prob=a.empty_prior_prob)
     loader = DataLoader(dataset, batch_size=a.batch_size, shuffle=True, num_workers=a.workers, drop_last=True,
                         generator=torch.Generator().manual_seed(a.seed))
     if len(loader) == 0:

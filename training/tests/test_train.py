@@ -45,24 +45,32 @@ class TrainSmokeTest(unittest.TestCase):
                 f.write(f"""#!{sys.executable}
 import argparse, sys
 sys.path.insert(0, {pkg!r})
-open({log!r}, "w").write(" ".join(sys.argv[1:]))
+open({log!r}, "a").write(" ".join(sys.argv[1:]) + "\\n")
 p = argparse.ArgumentParser()
-for k in ("output", "sequences", "frames", "width", "height", "seed", "objects"):
+for k in ("output", "sequences", "frames", "width", "height", "seed", "objects", "jpeg-quality"):
     p.add_argument("--" + k)
+p.add_argument("--jpeg", action="store_true")
+p.add_argument("--quiet", action="store_true")
 a = p.parse_args()
 from centerpose_track_training import synthetic
 synthetic.write_dataset(a.output, int(a.sequences), int(a.frames), int(a.width), int(a.height), int(a.seed))
 """)
             os.chmod(fake, 0o755)
             data = os.path.join(d, "data")
-            a = TR.parse_args(["--data", data, "--renderer", fake, "--render-sequences", "2", "--render-frames", "3",
-                               "--render-width", "64", "--render-height", "48", "--render-seed", "9"])
+            a = TR.parse_args(["--data", data, "--renderer", fake, "--render-sequences", "3", "--render-frames", "3",
+                               "--render-width", "64", "--render-height", "48", "--render-seed", "9",
+                               "--render-processes", "2"])
             TR.ensure_data(a)
-            self.assertEqual(len(TR.list_sequences(data)), 2)
+            # Two processes on seeds 9 (1 sequence) and 10 (2), renamed by global index.
+            self.assertEqual([os.path.basename(p) for p in TR.list_sequences(data)],
+                             ["seq_00000", "seq_00001", "seq_00002"])
             self.assertFalse(os.path.exists(data + ".partial"))
-            self.assertEqual(open(log).read(), f"--output {data}.partial --sequences 2 --frames 3 --width 64 "
-                             "--height 48 --seed 9 --objects 2")
-
+            common = "--frames 3 --width 64 --height 48"
+            with open(log) as f:
+                calls = sorted(f.read().splitlines())
+            self.assertEqual(calls, [
+                f"--output {data}.partial/part0 --sequences 1 {common} --seed 9 --objects 2 --quiet --jpeg --jpeg-quality 92",
+                f"--output {data}.partial/part1 --sequences 2 {common} --seed 10 --objects 2 --quiet --jpeg --jpeg-quality 92"])
 
 if __name__ == "__main__":
     unittest.main()
