@@ -28,6 +28,12 @@ class PriorNoiseParams:
     # standard-normal draw z (paper: "n ~ N(0, sigma^2), sigma = 1"); truncation
     # at 3 sigma per axis keeps n <= 4.24 < beta, so k stays in (0.19, 0.96].
     min_overlap: float = 0.7
+    # Not in SPEC 6 (0 there): one error shared by the whole object, the kind a
+    # tracker makes (lag behind motion, drift, a wrong size). Independent
+    # per-point noise of 3-5 % of the box lets the network learn to copy the
+    # prior's corners; at test time its own tracks then drift with it.
+    object_shift_sigma_box: float = 0.0  # std of a shift of all points, fraction of box w / h
+    object_scale_sigma: float = 0.0      # std of a relative scale of the keypoints about the centre
 
 
 def peak_from_noise(n, params=PriorNoiseParams()):
@@ -59,6 +65,12 @@ def simulate_prior_points(objects_input, input_size, rng, params=PriorNoiseParam
         if obj.get("visible_fraction", 1.0) < MIN_VISIBLE_FRACTION:
             continue
         corners = np.asarray(obj["keypoints"], np.float64)[1:9]
+        if params.object_shift_sigma_box > 0 or params.object_scale_sigma > 0:
+            extent = corners.max(axis=0) - corners.min(axis=0)
+            mid = 0.5 * (corners.max(axis=0) + corners.min(axis=0))
+            scale = 1.0 + params.object_scale_sigma * float(truncated_normal(rng, 1, params.truncate_sigma)[0])
+            shift = truncated_normal(rng, 2, params.truncate_sigma) * params.object_shift_sigma_box * extent
+            corners = mid + scale * (corners - mid) + shift
         lo = np.clip(corners.min(axis=0), 0.0, s - 1.0)
         hi = np.clip(corners.max(axis=0), 0.0, s - 1.0)
         box = hi - lo

@@ -17,6 +17,7 @@ from . import export as E
 from . import losses as L
 from . import model as M
 from .data import SequenceDataset, list_sequences
+from .prior_noise import PriorNoiseParams
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 
@@ -25,11 +26,11 @@ def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("--data", default=os.path.join(REPO, "data", "train"), help="folder of sequence folders")
     p.add_argument("--out", default=None, help="run folder (default: training/runs/<name>)")
-    p.add_argument("--name", default="centerpose_track_box_small256", help="run and model name")
+    p.add_argument("--name", default="centerpose_track_box_tiny256", help="run and model name")
     p.add_argument("--category", default="box")
-    p.add_argument("--backbone", default="small", choices=sorted(M.PRESETS))
+    p.add_argument("--backbone", default="tiny", choices=sorted(M.PRESETS))
     p.add_argument("--input-size", type=int, default=256)
-    p.add_argument("--steps", type=int, default=5000)
+    p.add_argument("--steps", type=int, default=16000)
     p.add_argument("--resume-from", default=None,
                    help="checkpoint to start from when the run folder has none (default: from scratch)")
     p.add_argument("--batch-size", type=int, default=8)
@@ -40,11 +41,15 @@ def parse_args(argv=None):
     p.add_argument("--clip-grad", type=float, default=100.0)
     p.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
     p.add_argument("--workers", type=int, default=1, help="data loader processes")
-    p.add_argument("--checkpoint-every", type=int, default=250)
+    p.add_argument("--checkpoint-every", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-augment", action="store_true")
     p.add_argument("--empty-prior-prob", type=float, default=0.35,
                    help="fraction of samples whose prior heatmaps are all zero (frame-by-frame mode)")
+    p.add_argument("--prior-shift", type=float, default=0.1,
+                   help="std of a whole-object shift of the prior, fraction of the box (0: SPEC 6 noise only)")
+    p.add_argument("--prior-scale", type=float, default=0.08,
+                   help="std of a whole-object relative scale error of the prior")
     p.add_argument("--export-dir", default=os.path.join(REPO, "models"), help="where the ONNX + YAML go at the end")
     p.add_argument("--no-export", action="store_true")
     # Data generation (only when --data is missing or empty).
@@ -163,7 +168,9 @@ def train(a):
     ckpt_path = os.path.join(out, "last.pt")
     ensure_data(a)
     dataset = SequenceDataset(a.data, a.input_size, augment=not a.no_augment, seed=a.seed,
-                              empty_prior_prob=a.empty_prior_prob)
+                              empty_prior_prob=a.empty_prior_prob,
+                              prior=PriorNoiseParams(object_shift_sigma_box=a.prior_shift,
+                                                     object_scale_sigma=a.prior_scale))
     loader = DataLoader(dataset, batch_size=a.batch_size, shuffle=True, num_workers=a.workers, drop_last=True,
                         generator=torch.Generator().manual_seed(a.seed))
     if len(loader) == 0:

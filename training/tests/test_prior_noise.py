@@ -55,6 +55,28 @@ class PriorNoiseTest(unittest.TestCase):
         np.testing.assert_allclose(k.std(axis=0), 0.03 * self.box * trunc, rtol=0.05)
         self.assertLessEqual(np.abs(c).max(), 3 * 0.05 * self.box + 1e-9)
 
+    def test_object_shift_and_scale_are_shared_by_all_points(self):
+        # With per-point noise off, every true point moves by one shift and one
+        # scale about the box centre: the corners keep their shape.
+        params = P.PriorNoiseParams(centre_sigma_box=0.0, corner_sigma_box=0.0, centre_fn=0.0, centre_fp=0.0,
+                                    corner_fn=0.0, corner_fp=0.0, object_shift_sigma_box=0.1,
+                                    object_scale_sigma=0.08)
+        rng = np.random.default_rng(3)
+        true = self.obj["keypoints"][1:9]
+        shifts, scales = [], []
+        for _ in range(3000):
+            pts = P.simulate_prior_points([self.obj], 256, rng, params)
+            corners = np.array([p["xy"] for p in sorted(pts, key=lambda p: p["channel"]) if p["kind"] == "corner"])
+            centre = [p["xy"] for p in pts if p["kind"] == "centre"][0]
+            scale = (corners[:, 0].max() - corners[:, 0].min()) / self.box
+            np.testing.assert_allclose(corners - centre, scale * (true - true.mean(axis=0)), atol=1e-9)
+            shifts.append(centre - true.mean(axis=0))
+            scales.append(scale)
+        trunc = 0.9866
+        np.testing.assert_allclose(np.std(shifts, axis=0), 0.1 * self.box * trunc, rtol=0.06)
+        self.assertAlmostEqual(np.std(scales), 0.08 * trunc, delta=0.005)
+        self.assertAlmostEqual(np.mean(scales), 1.0, delta=0.005)
+
     def test_peak_follows_noise_magnitude(self):
         for r in self.runs[:200]:
             for p in r:
