@@ -65,16 +65,27 @@ DemoSummary DemoEvaluation::summarise() const {
   std::map<int, std::set<int>> ids;
   for (const auto& g : ground_truth_) {
     const auto out = outputs_.find(g.first);
-    for (const TrackedCuboid& gt : g.second.cuboids) {
-      ++s.ground_truth_objects;
-      if (out == outputs_.end()) continue;
-      const TrackedCuboid* best = nullptr;
-      double best_d = std::max(boxSide(gt), 1.0);
-      for (const TrackedCuboid& c : out->second.cuboids) {
-        const double d = (boxCentre(c) - boxCentre(gt)).norm();
-        if (d < best_d) best_d = d, best = &c;
+    s.ground_truth_objects += static_cast<int>(g.second.cuboids.size());
+    if (out == outputs_.end()) continue;
+    // One-to-one matching by 2D box-centre distance (closest pairs first, within
+    // the object's box side): two objects that overlap in the image cannot both
+    // claim the same track.
+    struct Pair { double d; size_t gt, pred; };
+    std::vector<Pair> pairs;
+    for (size_t i = 0; i < g.second.cuboids.size(); ++i) {
+      const TrackedCuboid& gt = g.second.cuboids[i];
+      for (size_t j = 0; j < out->second.cuboids.size(); ++j) {
+        const double d = (boxCentre(out->second.cuboids[j]) - boxCentre(gt)).norm();
+        if (d < std::max(boxSide(gt), 1.0)) pairs.push_back({d, i, j});
       }
-      if (!best) continue;
+    }
+    std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.d < b.d; });
+    std::vector<bool> gt_used(g.second.cuboids.size(), false), pred_used(out->second.cuboids.size(), false);
+    for (const Pair& m : pairs) {
+      if (gt_used[m.gt] || pred_used[m.pred]) continue;
+      gt_used[m.gt] = pred_used[m.pred] = true;
+      const TrackedCuboid& gt = g.second.cuboids[m.gt];
+      const TrackedCuboid* best = &out->second.cuboids[m.pred];
       ++s.matched;
       ids[gt.track_id].insert(best->track_id);
       const Eigen::Isometry3d T_gt = fromPoseMsg(gt.pose.pose);

@@ -47,6 +47,7 @@ void usage() {
          "  --process-noise PX2   Kalman process noise Q\n"
          "  --vis-thresh F        detection score threshold\n"
          "  --new-thresh F        track birth threshold\n"
+         "  --hm-hp-thresh F      heatmap corner score threshold (above 1: displacement corners only)\n"
          "  --association NAME    greedy or hungarian\n"
          " simulated network:\n"
          "  --sim-seed S          (default 1; sequence i uses S + i, the same in every row)\n"
@@ -118,6 +119,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--process-noise") r.core.process_noise_px2 = std::stod(value());
     else if (a == "--vis-thresh") r.core.vis_thresh = std::stod(value());
     else if (a == "--new-thresh") r.core.new_thresh = std::stod(value());
+    else if (a == "--hm-hp-thresh") r.core.hm_hp_thresh = std::stod(value());
     else if (a == "--association") r.core.association = value() == "hungarian" ? AssociationMethod::kHungarian : AssociationMethod::kGreedy;
     else if (a == "-h" || a == "--help") return false;
     else throw std::runtime_error("unknown option " + a);

@@ -1,12 +1,13 @@
 // gtests of the ROS layer's pure functions (run as a rostest node): Track ->
 // TrackedCuboid, metric scale, frame change of a pose with covariance, input
-// checks, intrinsics from image_geometry, markers.
+// checks, intrinsics from image_geometry, markers, the demo evaluation.
 #include <gtest/gtest.h>
 
 #include <ros/ros.h>
 #include <tf2_eigen/tf2_eigen.h>
 
 #include "centerpose_track/ros/conversions.h"
+#include "centerpose_track/ros/demo_evaluation.h"
 #include "centerpose_track/ros/visualization.h"
 
 namespace centerpose_track {
@@ -157,6 +158,35 @@ TEST(VisualizationTest, MarkersClearFirstThenEdgesAndLabelPerTrack) {
   EXPECT_NE(m.markers[2].text.find("7"), std::string::npos);
   EXPECT_EQ(m.markers[3].id, 9);
   EXPECT_NE(m.markers[1].color.r + 10 * m.markers[1].color.g, m.markers[3].color.r + 10 * m.markers[3].color.g);
+}
+
+// Two ground-truth boxes overlap in the image and only one track is output: the
+// track is matched to the closer object only, so the other does not borrow its id.
+TEST(DemoEvaluation, MatchesObjectsAndTracksOneToOne) {
+  auto cuboid = [](int id, double x0) {
+    TrackedCuboid c;
+    c.track_id = id;
+    c.box_px = {float(x0), 10.0f, float(x0 + 40.0), 50.0f};
+    c.pose.pose.orientation.w = 1.0;
+    c.pose.pose.position.z = 2.0;
+    c.is_metric = true;
+    return c;
+  };
+  const ros::Time stamp(5.0);
+  TrackedCuboidArray gt, out;
+  gt.header.stamp = out.header.stamp = stamp;
+  gt.cuboids = {cuboid(0, 100.0), cuboid(1, 110.0)};
+  out.cuboids = {cuboid(7, 101.0)};
+  DemoEvaluation evaluation;
+  evaluation.addImage(stamp);
+  evaluation.addGroundTruth(gt);
+  evaluation.addOutput(out);
+  const DemoSummary s = evaluation.summarise();
+  EXPECT_EQ(s.ground_truth_objects, 2);
+  EXPECT_EQ(s.matched, 1);
+  ASSERT_EQ(s.ids_per_object.count(0), 1u);
+  EXPECT_EQ(s.ids_per_object.at(0), std::vector<int>{7});
+  EXPECT_EQ(s.ids_per_object.count(1), 0u);
 }
 
 }  // namespace

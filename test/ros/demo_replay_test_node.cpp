@@ -83,7 +83,9 @@ TEST(DemoReplayTest, TracksTheDemoBagAgainstItsGroundTruth) {
   // Bounds: median translation error (prediction at the ground-truth height)
   // relative to the object's distance, and median rotation error.
   EXPECT_LT(s.median_relative_translation_error, max_median_rel_translation);
-  if (max_median_rotation_deg > 0) EXPECT_LT(s.median_rotation_error_deg, max_median_rotation_deg);
+  if (max_median_rotation_deg > 0) {
+    EXPECT_LT(s.median_rotation_error_deg, max_median_rotation_deg);
+  }
 }
 
 }  // namespace

@@ -41,8 +41,9 @@ class DemoEvaluation {
   void addImage(const ros::Time& stamp);
   void addOutput(const TrackedCuboidArray& output);
   void addGroundTruth(const TrackedCuboidArray& ground_truth);
-  // Pairs outputs and ground truth by stamp, each ground-truth object with the
-  // output cuboid whose 2D box centre is nearest (within the larger box side).
+  // Pairs outputs and ground truth by stamp, then objects and output cuboids
+  // one to one by 2D box-centre distance, closest pairs first, within the
+  // object's box side.
   DemoSummary summarise() const;
 
  private:
