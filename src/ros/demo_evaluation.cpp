@@ -10,6 +10,7 @@
 
 #include <Eigen/Geometry>
 
+#include "centerpose_track/core/association.h"
 #include "centerpose_track/ros/conversions.h"
 
 namespace centerpose_track {
@@ -67,25 +68,21 @@ DemoSummary DemoEvaluation::summarise() const {
     const auto out = outputs_.find(g.first);
     s.ground_truth_objects += static_cast<int>(g.second.cuboids.size());
     if (out == outputs_.end()) continue;
-    // One-to-one matching by 2D box-centre distance (closest pairs first, within
-    // the object's box side): two objects that overlap in the image cannot both
-    // claim the same track.
-    struct Pair { double d; size_t gt, pred; };
-    std::vector<Pair> pairs;
-    for (size_t i = 0; i < g.second.cuboids.size(); ++i) {
-      const TrackedCuboid& gt = g.second.cuboids[i];
-      for (size_t j = 0; j < out->second.cuboids.size(); ++j) {
-        const double d = (boxCentre(out->second.cuboids[j]) - boxCentre(gt)).norm();
-        if (d < std::max(boxSide(gt), 1.0)) pairs.push_back({d, i, j});
+    // One-to-one matching by 2D box-centre distance within the object's box
+    // side (the tracker's Hungarian assignment): two objects that overlap in
+    // the image cannot both claim the same track.
+    const std::vector<TrackedCuboid>& gts = g.second.cuboids;
+    const std::vector<TrackedCuboid>& preds = out->second.cuboids;
+    Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(gts.size(), preds.size(), kInvalidAssociationCost);
+    for (size_t i = 0; i < gts.size(); ++i) {
+      for (size_t j = 0; j < preds.size(); ++j) {
+        const double d = (boxCentre(preds[j]) - boxCentre(gts[i])).norm();
+        if (d < std::max(boxSide(gts[i]), 1.0)) cost(i, j) = d;
       }
     }
-    std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.d < b.d; });
-    std::vector<bool> gt_used(g.second.cuboids.size(), false), pred_used(out->second.cuboids.size(), false);
-    for (const Pair& m : pairs) {
-      if (gt_used[m.gt] || pred_used[m.pred]) continue;
-      gt_used[m.gt] = pred_used[m.pred] = true;
-      const TrackedCuboid& gt = g.second.cuboids[m.gt];
-      const TrackedCuboid* best = &out->second.cuboids[m.pred];
+    for (const auto& [gt_index, pred_index] : hungarianAssignment(cost).matches) {
+      const TrackedCuboid& gt = gts[gt_index];
+      const TrackedCuboid* best = &preds[pred_index];
       ++s.matched;
       ids[gt.track_id].insert(best->track_id);
       const Eigen::Isometry3d T_gt = fromPoseMsg(gt.pose.pose);
