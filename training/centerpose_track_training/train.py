@@ -63,7 +63,7 @@ def parse_args(argv=None):
     p.add_argument("--render-height", type=int, default=240)
     p.add_argument("--render-objects", type=int, default=2)
     p.add_argument("--render-seed", type=int, default=1000, help="sequence i uses seed S + i")
-    p.add_argument("--render-jpeg-quality", type=int, default=92, help="0: PNG images (8x the disk)")
+    p.add_argument("--render-jpeg-quality", type=int, default=92, help="0: PNG images (~5x the disk)")
     p.add_argument("--render-processes", type=int, default=2, help="renderer processes in parallel")
     return p.parse_args(argv)
 
