@@ -9,6 +9,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <string>
+#include <vector>
 
 #include <sys/wait.h>
 #include <unistd.h>
@@ -29,26 +31,43 @@
 using namespace centerpose_track;
 namespace fs = std::filesystem;
 
-TEST(BagToolTest, WrittenBagReadsBackWithTopicsStampsAndCameraInfo) {
-  const fs::path root = fs::temp_directory_path() / ("cpt_bag_tool_" + std::to_string(::getpid()));
+namespace {
+
+// Renders a 64x48, 5-frame, 2-box sequence into `root`/seq (seed, distortion),
+// loads it into `seq` and runs sequence_to_bag with `extra_args` into
+// `root`/out.bag. False (with a test failure) if any step fails.
+bool writeTinyBag(const fs::path& root, int seed, const std::vector<double>& distortion,
+                  const std::string& extra_args, Sequence* seq) {
   fs::remove_all(root);
   render::RenderOptions o;
   o.width = 64;
   o.height = 48;
   o.num_frames = 5;
   o.num_objects = 2;
-  o.distortion = {0.02, -0.01, 0.0, 0.0, 0.0};
+  o.distortion = distortion;
   std::string error;
-  ASSERT_TRUE(render::renderSequenceToFolder(o, 9, (root / "seq").string(), "seq", render::WriteOptions(), nullptr,
-                                             &error))
-      << error;
-  Sequence seq;
-  ASSERT_TRUE(loadSequence((root / "seq").string(), &seq, &error)) << error;
-
-  const fs::path bag_path = root / "out.bag";
+  const bool rendered = render::renderSequenceToFolder(o, seed, (root / "seq").string(), "seq",
+                                                       render::WriteOptions(), nullptr, &error);
+  EXPECT_TRUE(rendered) << error;
+  if (!rendered) return false;
+  const bool loaded = loadSequence((root / "seq").string(), seq, &error);
+  EXPECT_TRUE(loaded) << error;
+  if (!loaded) return false;
   const std::string command = std::string(CPT_SEQUENCE_TO_BAG) + " --sequence " + (root / "seq").string() +
-                              " --output " + bag_path.string() + " --camera-ns /cam --image-format raw > /dev/null";
-  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+                              " --output " + (root / "out.bag").string() + " --camera-ns /cam " + extra_args +
+                              " > /dev/null";
+  const int rc = std::system(command.c_str());
+  EXPECT_EQ(rc, 0) << command;
+  return rc == 0;
+}
+
+}  // namespace
+
+TEST(BagToolTest, WrittenBagReadsBackWithTopicsStampsAndCameraInfo) {
+  const fs::path root = fs::temp_directory_path() / ("cpt_bag_tool_" + std::to_string(::getpid()));
+  Sequence seq;
+  ASSERT_TRUE(writeTinyBag(root, 9, {0.02, -0.01, 0.0, 0.0, 0.0}, "--image-format raw", &seq));
+  const fs::path bag_path = root / "out.bag";
 
   rosbag::Bag bag(bag_path.string(), rosbag::bagmode::Read);
   std::map<std::string, int> counts;
@@ -148,26 +167,12 @@ struct CompressedReadBack {
   std::vector<ros::Time> bag_times;
 };
 
-// Renders a 64x48, 5-frame sequence into `root`/seq, runs sequence_to_bag with
-// `extra_args` and reads the CompressedImage messages back.
+// writeTinyBag (seed 11, no distortion) with `extra_args`, then the
+// CompressedImage messages read back.
 CompressedReadBack writeAndRead(const fs::path& root, const std::string& extra_args, Sequence* seq) {
   CompressedReadBack out;
-  fs::remove_all(root);
-  render::RenderOptions o;
-  o.width = 64;
-  o.height = 48;
-  o.num_frames = 5;
-  o.num_objects = 2;
-  std::string error;
-  EXPECT_TRUE(render::renderSequenceToFolder(o, 11, (root / "seq").string(), "seq", render::WriteOptions(), nullptr,
-                                             &error))
-      << error;
-  EXPECT_TRUE(loadSequence((root / "seq").string(), seq, &error)) << error;
-  const fs::path bag_path = root / "out.bag";
-  const std::string command = std::string(CPT_SEQUENCE_TO_BAG) + " --sequence " + (root / "seq").string() +
-                              " --output " + bag_path.string() + " --camera-ns /cam " + extra_args + " > /dev/null";
-  EXPECT_EQ(std::system(command.c_str()), 0) << command;
-  rosbag::Bag bag(bag_path.string(), rosbag::bagmode::Read);
+  if (!writeTinyBag(root, 11, {}, extra_args, seq)) return out;
+  rosbag::Bag bag((root / "out.bag").string(), rosbag::bagmode::Read);
   for (const rosbag::MessageInstance& m : rosbag::View(bag)) {
     ++out.counts[m.getTopic()];
     if (auto img = m.instantiate<sensor_msgs::CompressedImage>()) {
