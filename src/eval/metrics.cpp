@@ -158,6 +158,19 @@ double consistencyOfTrack(const std::vector<TimedBox>& boxes, int max_frame_gap,
 
 // ---------------------------------------------------------------------------
 
+double cuboidRotationErrorDeg(const Eigen::Matrix3d& R_camera_pred, const Eigen::Matrix3d& R_camera_truth) {
+  // A cuboid maps onto itself under the identity and the half turns about its
+  // three axes; the error is the smallest angle over those four labellings.
+  double best = 180.0;
+  for (int axis = -1; axis < 3; ++axis) {
+    Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
+    if (axis >= 0) S = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::Unit(axis)).toRotationMatrix();
+    const Eigen::AngleAxisd delta(R_camera_truth.transpose() * R_camera_pred * S);
+    best = std::min(best, std::abs(delta.angle()) * kRadToDeg);
+  }
+  return best;
+}
+
 void ObjectronEvaluator::beginSequence() {
   if (frame_ > 0) ++sequence_;
   frame_ = 0;
@@ -198,6 +211,7 @@ void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions
     record.track_id = pred.track_id;
     record.score = pred.score;
     record.corner_error_norm = record.azimuth_error_deg = record.elevation_error_deg = kNaN;
+    record.rotation_error_deg = record.translation_error_rel = record.dimension_error_rel = kNaN;
     record.translation_jitter_m = record.rotation_jitter_deg = kNaN;
     const int g = match[p];
     if (g >= 0) {
@@ -211,6 +225,12 @@ void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions
       const Viewpoint v_truth = viewpointOf(truth.T_camera_object);
       record.azimuth_error_deg = wrappedAngleErrorDeg(v_pred.azimuth_deg, v_truth.azimuth_deg);
       record.elevation_error_deg = wrappedAngleErrorDeg(v_pred.elevation_deg, v_truth.elevation_deg);
+      const OrientedBox box = metricBox(pred.T_camera_object, pred.dimensions_rel, truth.dimensions_m.y());
+      record.rotation_error_deg = cuboidRotationErrorDeg(box.pose.linear(), truth.T_camera_object.linear());
+      record.translation_error_rel = (box.pose.translation() - truth.T_camera_object.translation()).norm() /
+                                     std::max(truth.T_camera_object.translation().norm(), 1e-9);
+      record.dimension_error_rel =
+          ((box.dimensions - truth.dimensions_m).cwiseAbs().cwiseQuotient(truth.dimensions_m)).maxCoeff();
     }
 
     // 4. World-frame history for consistency and jitter, at metric scale.
@@ -303,7 +323,8 @@ Report ObjectronEvaluator::report() const {
 
 std::string ObjectronEvaluator::csvHeader() {
   return "sequence,method,frame,track_id,gt_id,score,iou,corner_error_norm,azimuth_error_deg,"
-         "elevation_error_deg,translation_jitter_m,rotation_jitter_deg";
+         "elevation_error_deg,rotation_error_deg,translation_error_rel,dimension_error_rel,translation_jitter_m,"
+         "rotation_jitter_deg";
 }
 
 std::string ObjectronEvaluator::csvRow(const FrameRecord& r, const std::string& sequence_name,
@@ -321,6 +342,9 @@ std::string ObjectronEvaluator::csvRow(const FrameRecord& r, const std::string& 
   value(r.corner_error_norm);
   value(r.azimuth_error_deg);
   value(r.elevation_error_deg);
+  value(r.rotation_error_deg);
+  value(r.translation_error_rel);
+  value(r.dimension_error_rel);
   value(r.translation_jitter_m);
   value(r.rotation_jitter_deg);
   return out.str();

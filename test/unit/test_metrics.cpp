@@ -326,3 +326,34 @@ TEST(ObjectronEvaluatorTest, CsvRowsMatchTheHeader) {
   EXPECT_EQ(row.rfind("seq_a,tracked,12,3,-1,0.25,", 0), 0u) << row;
   EXPECT_NE(row.find(",nan,"), std::string::npos) << row;
 }
+
+TEST(CuboidRotationErrorTest, HalfTurnsAreTheSameBoxAndSmallTurnsCount) {
+  const Eigen::Matrix3d R = pose({0, 0, 0}, 0.4, {0.2, 1.0, 0.3}).linear();
+  for (int axis = 0; axis < 3; ++axis) {
+    const Eigen::Matrix3d half = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::Unit(axis)).toRotationMatrix();
+    EXPECT_NEAR(cuboidRotationErrorDeg(R * half, R), 0.0, 1e-6) << "axis " << axis;
+  }
+  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  EXPECT_NEAR(cuboidRotationErrorDeg(R * tilt, R), 0.2 * 180.0 / M_PI, 1e-6);
+  // A quarter turn about up is a different box (x and z swap): 90 deg.
+  const Eigen::Matrix3d quarter = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  EXPECT_NEAR(cuboidRotationErrorDeg(R * quarter, R), 90.0, 1e-6);
+}
+
+TEST(ObjectronEvaluatorTest, RecordsWhatLimitsTheIouOfAMatch) {
+  const Scene scene;
+  const EvalGroundTruth gt = scene.truth(0);
+  EvalPrediction p = perfectPrediction(gt, 1, 0.9);
+  // 10 % too wide, centre 5 % of the range further away, turned 4 deg about up.
+  p.dimensions_rel.x() *= 1.1;
+  p.T_camera_object.translation() *= 1.05;
+  p.T_camera_object.linear() = p.T_camera_object.linear() * pose({0, 0, 0}, 4.0 * M_PI / 180.0).linear();
+  ObjectronEvaluator evaluator;
+  evaluator.addFrame({p}, {gt}, scene.camera, scene.worldCamera(0));
+  ASSERT_EQ(evaluator.records().size(), 1u);
+  const FrameRecord& r = evaluator.records()[0];
+  ASSERT_EQ(r.gt_id, gt.id);
+  EXPECT_NEAR(r.dimension_error_rel, 0.1, 1e-9);
+  EXPECT_NEAR(r.translation_error_rel, 0.05, 1e-9);
+  EXPECT_NEAR(r.rotation_error_deg, 4.0, 1e-6);
+}

@@ -34,6 +34,15 @@ class PriorNoiseParams:
     # prior's corners; at test time its own tracks then drift with it.
     object_shift_sigma_box: float = 0.0  # std of a shift of all points, fraction of box w / h
     object_scale_sigma: float = 0.0      # std of a relative scale of the keypoints about the centre
+    # Also not in SPEC 6: the tracker's gross error, a track born from a detection
+    # turned 180 deg about the up axis (front and back confused). Its prior then
+    # names every corner wrongly; the network must read the labels from the image.
+    object_flip_prob: float = 0.0
+
+
+# Corner channel j (corner j + 1, bits x y z) after 180 deg about the up axis:
+# x and z change sign, so the x and z bits flip.
+YAW_180_CHANNEL = [j ^ 0b101 for j in range(8)]
 
 
 def peak_from_noise(n, params=PriorNoiseParams()):
@@ -71,6 +80,8 @@ def simulate_prior_points(objects_input, input_size, rng, params=PriorNoiseParam
             scale = 1.0 + params.object_scale_sigma * float(truncated_normal(rng, 1, params.truncate_sigma)[0])
             shift = truncated_normal(rng, 2, params.truncate_sigma) * params.object_shift_sigma_box * extent
             corners = mid + scale * (corners - mid) + shift
+        if params.object_flip_prob > 0 and rng.random() < params.object_flip_prob:
+            corners = corners[YAW_180_CHANNEL]
         lo = np.clip(corners.min(axis=0), 0.0, s - 1.0)
         hi = np.clip(corners.max(axis=0), 0.0, s - 1.0)
         box = hi - lo

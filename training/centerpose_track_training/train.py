@@ -50,6 +50,8 @@ def parse_args(argv=None):
                    help="std of a whole-object shift of the prior, fraction of the box (0: SPEC 6 noise only)")
     p.add_argument("--prior-scale", type=float, default=0.08,
                    help="std of a whole-object relative scale error of the prior")
+    p.add_argument("--prior-flip", type=float, default=0.1,
+                   help="probability that an object's prior corners are labelled as if turned 180 deg about up")
     p.add_argument("--export-dir", default=os.path.join(REPO, "models"), help="where the ONNX + YAML go at the end")
     p.add_argument("--no-export", action="store_true")
     # Data generation (only when --data is missing or empty).
@@ -135,10 +137,13 @@ def plot_losses(history, png_path):
     if not history:
         return
     steps = np.array([h["step"] for h in history])
-    keys = ["total"] + [k for k in history[0]["terms"]]
-    fig, axes = plt.subplots(2, 5, figsize=(18, 7))
+    # Terms added during a run (resumed with a newer loss) are NaN before they exist.
+    keys = ["total"] + [k for k in history[-1]["terms"]]
+    fig, axes = plt.subplots(3, 4, figsize=(18, 10))
+    for ax in axes.ravel()[len(keys):]:
+        ax.axis("off")
     for ax, key in zip(axes.ravel(), keys):
-        y = np.array([h["total"] if key == "total" else h["terms"][key] for h in history])
+        y = np.array([h["total"] if key == "total" else h["terms"].get(key, np.nan) for h in history])
         ax.plot(steps, y, lw=0.5, alpha=0.4)
         win = max(1, len(y) // 50)
         if len(y) >= win:
@@ -170,7 +175,8 @@ def train(a):
     dataset = SequenceDataset(a.data, a.input_size, augment=not a.no_augment, seed=a.seed,
                               empty_prior_prob=a.empty_prior_prob,
                               prior=PriorNoiseParams(object_shift_sigma_box=a.prior_shift,
-                                                     object_scale_sigma=a.prior_scale))
+                                                     object_scale_sigma=a.prior_scale,
+                                                     object_flip_prob=a.prior_flip))
     loader = DataLoader(dataset, batch_size=a.batch_size, shuffle=True, num_workers=a.workers, drop_last=True,
                         generator=torch.Generator().manual_seed(a.seed))
     if len(loader) == 0:

@@ -87,6 +87,9 @@ class TotalLossTest(unittest.TestCase):
         total, terms = L.centerpose_track_loss(out, batch)
         expected = sum(L.DEFAULT_WEIGHTS[k] * v for k, v in terms.items())
         self.assertAlmostEqual(float(total), expected, places=4)
+        scale_l1 = float(((out["scale"] - batch["scale"]).abs() * batch["scale_mask"]).sum()
+                         / (batch["scale_mask"].sum() + 1e-4))
+        self.assertAlmostEqual(terms["scale_l1"], scale_l1, places=5)
         total2, _ = L.centerpose_track_loss(out, batch, {"wh": 1.1})
         self.assertAlmostEqual(float(total2) - float(total), terms["wh"], places=4)
 

@@ -77,6 +77,26 @@ class PriorNoiseTest(unittest.TestCase):
         self.assertAlmostEqual(np.std(scales), 0.08 * trunc, delta=0.005)
         self.assertAlmostEqual(np.mean(scales), 1.0, delta=0.005)
 
+    def test_object_flip_relabels_corners_by_half_turn_about_up(self):
+        # The flip swaps front and back: corner 1 (---) takes corner 6's (+-+)
+        # place, and so on; the set of drawn places stays the same.
+        self.assertEqual(P.YAW_180_CHANNEL, [5, 4, 7, 6, 1, 0, 3, 2])
+        params = P.PriorNoiseParams(centre_sigma_box=0.0, corner_sigma_box=0.0, centre_fn=0.0, centre_fp=0.0,
+                                    corner_fn=0.0, corner_fp=0.0, object_flip_prob=0.3)
+        rng = np.random.default_rng(5)
+        obj = dict(keypoints=np.array([[50, 50]] + [[20 + 7 * j, 30 + 3 * j * j] for j in range(8)], np.float64),
+                   visible_fraction=1.0)
+        true = obj["keypoints"][1:9]
+        flips, trials = 0, 4000
+        for _ in range(trials):
+            pts = P.simulate_prior_points([obj], 256, rng, params)
+            corners = np.array([p["xy"] for p in sorted(pts, key=lambda p: p["channel"]) if p["kind"] == "corner"])
+            if np.allclose(corners, true[P.YAW_180_CHANNEL]):
+                flips += 1
+            else:
+                np.testing.assert_allclose(corners, true)
+        self.assertAlmostEqual(flips / trials, 0.3, delta=0.025)
+
     def test_peak_follows_noise_magnitude(self):
         for r in self.runs[:200]:
             for p in r:

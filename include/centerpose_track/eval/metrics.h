@@ -44,6 +44,10 @@ double wrappedAngleErrorDeg(double a_deg, double b_deg);
 OrientedBox metricBox(const Eigen::Isometry3d& T_frame_object_rel, const Eigen::Vector3d& dimensions_rel,
                       double height_m);
 
+// Rotation error between two cuboid orientations up to the cuboid's own
+// symmetries (identity, half turns about x, y, z): 0 for the same box in space.
+double cuboidRotationErrorDeg(const Eigen::Matrix3d& R_camera_pred, const Eigen::Matrix3d& R_camera_truth);
+
 // Symmetric objects: the prediction rotated about its own up axis (object y)
 // to angle_rad = 2 pi k / num_steps, k = 0..num_steps-1; the best IoU, its angle
 // and the rotated pose.
@@ -152,6 +156,13 @@ struct FrameRecord {
   double corner_error_norm = 0.0;
   double azimuth_error_deg = 0.0;
   double elevation_error_deg = 0.0;
+  // What limits the IoU of a match (NaN if unmatched), the prediction at the
+  // truth's height: rotation error up to the cuboid's own half-turn symmetries
+  // (the same box in space), centre distance over the truth's range, and the
+  // largest relative error of the three dimensions.
+  double rotation_error_deg = 0.0;
+  double translation_error_rel = 0.0;
+  double dimension_error_rel = 0.0;
   double translation_jitter_m = 0.0;  // world-frame change since the track's previous frame
   double rotation_jitter_deg = 0.0;
 };
