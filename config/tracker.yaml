@@ -79,6 +79,7 @@ core:
   # PnP (SPEC 3)
   pnp_min_corners: 4           # fewer valid corners: no pose
   pnp_epnp_below: 6            # EPnP start below this many corners
+  pnp_refine_dimensions: false  # estimate width and depth with the pose from the corners (prior: the dimension filter); helps only with cuboid-consistent corners
   # Prior heatmaps (SPEC 5)
   prior_min_score: 0.1         # tracks drawn into the prior at or above this score
   prior_min_overlap: 0.7       # CornerNet radius overlap of the blobs

@@ -214,4 +214,139 @@ CuboidPose CuboidPnP::solve(const CornerArray& corner_px, const CornerArray& sig
   return pose;
 }
 
+namespace {
+
+// Parameters of the dimension refinement around (T0, d0): rotation increment
+// (about the camera axes), translation increment, log width and log depth ratio.
+using RefineParams = Eigen::Matrix<double, 8, 1>;
+
+void applyRefine(const RefineParams& x, const Eigen::Isometry3d& T0, const Eigen::Vector3d& d0,
+                 Eigen::Isometry3d* T, Eigen::Vector3d* d) {
+  const Eigen::Vector3d w = x.head<3>();
+  const double angle = w.norm();
+  Eigen::Matrix3d dR = Eigen::Matrix3d::Identity();
+  if (angle > 0.0) dR = Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
+  *T = Eigen::Isometry3d::Identity();
+  T->linear() = dR * T0.linear();
+  T->translation() = T0.translation() + x.segment<3>(3);
+  *d = Eigen::Vector3d(d0.x() * std::exp(x(6)), d0.y(), d0.z() * std::exp(x(7)));
+}
+
+// Whitened residuals (2 per used corner, then the two dimension priors); false
+// when a used corner falls behind the camera.
+bool refineResiduals(const RefineParams& x, const Eigen::Isometry3d& T0, const Eigen::Vector3d& d0,
+                     const Eigen::Vector2d& prior_log_sigma, const CornerArray& corner_px,
+                     const CornerArray& sigma_px, const CornerMask& used, const CameraIntrinsics& camera,
+                     Eigen::VectorXd* r) {
+  Eigen::Isometry3d T;
+  Eigen::Vector3d d;
+  applyRefine(x, T0, d0, &T, &d);
+  const Keypoints3d points = cuboidKeypoints(d);
+  int row = 0;
+  for (int i = 0; i < kNumCorners; ++i) {
+    if (!used[i]) continue;
+    const Eigen::Vector3d p = T * points[i + 1];
+    Eigen::Vector2d px;
+    if (!(p.z() > 0.0) || !camera.project(p, &px)) return false;
+    (*r)(row++) = (px.x() - corner_px[i].x()) / sigma_px[i].x();
+    (*r)(row++) = (px.y() - corner_px[i].y()) / sigma_px[i].y();
+  }
+  (*r)(row++) = x(6) / prior_log_sigma.x();
+  (*r)(row++) = x(7) / prior_log_sigma.y();
+  return true;
+}
+
+}  // namespace
+
+bool CuboidPnP::refineDimensions(const CornerArray& corner_px, const CornerArray& sigma_px, const CornerMask& use,
+                                 const CameraIntrinsics& camera, CuboidPose* pose, Eigen::Vector3d* dimensions_rel,
+                                 Eigen::Vector3d* dimensions_sigma) const {
+  if (!pose || !pose->valid || !dimensions_rel || !dimensions_sigma) return false;
+  const Eigen::Vector3d d0 = *dimensions_rel;
+  if (!d0.allFinite() || !(d0.array() > 0.0).all()) return false;
+  // 1. The used corners (those solve() would use) and the prior's std in log units.
+  CornerMask used{};
+  int n = 0;
+  for (int i = 0; i < kNumCorners; ++i) {
+    used[i] = use[i] && corner_px[i].allFinite() && sigma_px[i].allFinite() && (sigma_px[i].array() > 0.0).all();
+    n += used[i];
+  }
+  if (n < std::max(min_corners_, 4)) return false;
+  Eigen::Vector2d prior_log_sigma(dimensions_sigma->x() / d0.x(), dimensions_sigma->z() / d0.z());
+  if (!prior_log_sigma.allFinite() || !(prior_log_sigma.array() > 0.0).all()) return false;
+  prior_log_sigma = prior_log_sigma.cwiseMax(1e-3);
+
+  // 2. Levenberg-Marquardt, Jacobian by central differences (8 parameters).
+  const Eigen::Isometry3d T0 = pose->T_camera_object;
+  const int m = 2 * n + 2;
+  auto residuals = [&](const RefineParams& x, Eigen::VectorXd* r) {
+    return refineResiduals(x, T0, d0, prior_log_sigma, corner_px, sigma_px, used, camera, r);
+  };
+  RefineParams x = RefineParams::Zero();
+  Eigen::VectorXd r(m), r_plus(m), r_minus(m), r_try(m);
+  if (!residuals(x, &r)) return false;
+  const double start_cost = r.squaredNorm();
+  double cost = start_cost, lambda = 1e-3;
+  const double scale_t = std::max(T0.translation().norm(), 1e-6);
+  Eigen::Matrix<double, Eigen::Dynamic, 8> J(m, 8);
+  Eigen::Matrix<double, 8, 8> H = Eigen::Matrix<double, 8, 8>::Identity();
+  bool converged = false;
+  for (int iteration = 0; iteration < 30 && !converged; ++iteration) {
+    for (int k = 0; k < 8; ++k) {
+      const double h = (k >= 3 && k < 6) ? 1e-6 * scale_t : 1e-6;
+      RefineParams xp = x, xm = x;
+      xp(k) += h;
+      xm(k) -= h;
+      if (!residuals(xp, &r_plus) || !residuals(xm, &r_minus)) return false;
+      J.col(k) = (r_plus - r_minus) / (2.0 * h);
+    }
+    H = J.transpose() * J;
+    const RefineParams g = J.transpose() * r;
+    bool improved = false;
+    while (lambda < 1e8) {
+      Eigen::Matrix<double, 8, 8> A = H;
+      A.diagonal() += lambda * H.diagonal().cwiseMax(1e-12);
+      const RefineParams step = A.ldlt().solve(-g);
+      if (!step.allFinite()) break;
+      const RefineParams x_try = x + step;
+      if (residuals(x_try, &r_try) && r_try.squaredNorm() < cost) {
+        const double gain = cost - r_try.squaredNorm();
+        x = x_try;
+        r = r_try;
+        cost = r.squaredNorm();
+        lambda = std::max(lambda * 0.3, 1e-9);
+        improved = true;
+        converged = gain < 1e-10 * (1.0 + cost);
+        break;
+      }
+      lambda *= 10.0;
+    }
+    if (!improved) break;
+  }
+  if (!(cost < start_cost) || !x.allFinite()) return false;
+
+  // 3. Result: pose, dimensions, the dimensions' posterior std (Gauss-Newton
+  // covariance of the log ratios), and the pose covariance at the new shape.
+  Eigen::Isometry3d T;
+  Eigen::Vector3d d;
+  applyRefine(x, T0, d0, &T, &d);
+  const Eigen::Matrix<double, 8, 8> cov = H.ldlt().solve(Eigen::Matrix<double, 8, 8>::Identity());
+  if (!cov.allFinite() || !(cov(6, 6) > 0.0) || !(cov(7, 7) > 0.0)) return false;
+  double sum_sq = 0.0;
+  const Keypoints3d points = cuboidKeypoints(d);
+  for (int i = 0; i < kNumCorners; ++i) {
+    if (!used[i]) continue;
+    Eigen::Vector2d px;
+    camera.project(T * points[i + 1], &px);
+    sum_sq += (px - corner_px[i]).squaredNorm();
+  }
+  pose->T_camera_object = T;
+  pose->reprojection_error_px = std::sqrt(sum_sq / n);
+  pose->num_corners_used = n;
+  pose->covariance = poseCovariance(camera, T, d, sigma_px, used);
+  *dimensions_rel = d;
+  *dimensions_sigma = Eigen::Vector3d(d.x() * std::sqrt(cov(6, 6)), dimensions_sigma->y(), d.z() * std::sqrt(cov(7, 7)));
+  return true;
+}
+
 }  // namespace centerpose_track

@@ -215,6 +215,11 @@ void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsic
   const CuboidPose previous = track.pose;
   track.pose = pnp_.solve(track.corner_px, track.corner_sigma_px, use, track.dimensions_rel, camera,
                           previous.valid ? &previous : nullptr);
+  // Not in the paper: width and depth refined with the pose from the corners,
+  // the filtered dimensions as the prior (the filter keeps its own estimate).
+  if (track.pose.valid && p.pnp_refine_dimensions)
+    pnp_.refineDimensions(track.corner_px, track.corner_sigma_px, use, camera, &track.pose, &track.dimensions_rel,
+                          &track.dimensions_sigma);
 
   const double mean_k = sum_k / kNumCorners;
   track.output = track.pose.valid && mean_k > p.output_min_mean_confidence;
@@ -230,11 +235,18 @@ void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsic
   }
 }
 
-CuboidPose solveDetection(const Detection& detection, const CameraIntrinsics& camera, const CoreParams& params) {
+CuboidPose solveDetection(const Detection& detection, const CameraIntrinsics& camera, const CoreParams& params,
+                          Eigen::Vector3d* dimensions_rel, Eigen::Vector3d* dimensions_sigma) {
   CornerMask use;
   use.fill(true);
-  return CuboidPnP(params).solve(detection.corner_px, detection.corner_sigma_px, use, detection.dimensions_rel,
-                                 camera);
+  const CuboidPnP pnp(params);
+  CuboidPose pose = pnp.solve(detection.corner_px, detection.corner_sigma_px, use, detection.dimensions_rel, camera);
+  Eigen::Vector3d dims = detection.dimensions_rel, sigma = detection.dimensions_sigma;
+  if (pose.valid && params.pnp_refine_dimensions)
+    pnp.refineDimensions(detection.corner_px, detection.corner_sigma_px, use, camera, &pose, &dims, &sigma);
+  if (dimensions_rel) *dimensions_rel = dims;
+  if (dimensions_sigma) *dimensions_sigma = sigma;
+  return pose;
 }
 
 }  // namespace centerpose_track

@@ -284,13 +284,11 @@ std::vector<TrackInit> detectionInits(const std::vector<Detection>& detections, 
   std::vector<TrackInit> inits;
   for (const Detection& d : detections) {
     if (d.score <= core.new_thresh) continue;
-    const CuboidPose pose = solveDetection(d, camera, core);
-    if (!pose.valid) continue;
     TrackInit init;
+    const CuboidPose pose = solveDetection(d, camera, core, &init.dimensions_rel, &init.dimensions_sigma);
+    if (!pose.valid) continue;
     init.class_id = d.class_id;
     init.T_camera_object = pose.T_camera_object;
-    init.dimensions_rel = d.dimensions_rel;
-    init.dimensions_sigma = d.dimensions_sigma;
     init.score = d.score;
     double sum = 0.0;
     int n = 0;
@@ -307,7 +305,9 @@ std::vector<EvalPrediction> detectionPredictions(const std::vector<Detection>& d
   std::vector<EvalPrediction> out;
   for (const Detection& d : detections) {
     EvalPrediction p;
-    if (toPrediction(-1, d.score, solveDetection(d, camera, core), d.dimensions_rel, camera, &p)) out.push_back(p);
+    Eigen::Vector3d dimensions_rel;
+    const CuboidPose pose = solveDetection(d, camera, core, &dimensions_rel);
+    if (toPrediction(-1, d.score, pose, dimensions_rel, camera, &p)) out.push_back(p);
   }
   return out;
 }

@@ -225,3 +225,45 @@ TEST(CuboidPnPTest, CovarianceMatchesMonteCarloSpread) {
       EXPECT_NEAR(rho_emp, rho_pred, 0.1) << r << "," << c;
     }
 }
+
+TEST(CuboidPnPRefineTest, ExactCornersAndLoosePriorRecoverTheTrueShape) {
+  const CameraIntrinsics cam = testCamera();
+  const CornerArray corners = project(cam, testPose());
+  const CuboidPnP pnp;
+  // The prior is 30 % too wide and 25 % too shallow.
+  Eigen::Vector3d dims(0.8 * 1.3, 1.0, 0.6 * 0.75), sigma(0.5, 0.1, 0.5);
+  CuboidPose pose = pnp.solve(corners, constantSigma(1.0), allCorners(), dims, cam);
+  ASSERT_TRUE(pose.valid);
+  ASSERT_TRUE(pnp.refineDimensions(corners, constantSigma(1.0), allCorners(), cam, &pose, &dims, &sigma));
+  EXPECT_NEAR(dims.x(), kDims.x(), 5e-3);
+  EXPECT_EQ(dims.y(), 1.0);
+  EXPECT_NEAR(dims.z(), kDims.z(), 5e-3);
+  expectPoseNear(pose, testPose(), 1e-2);
+  EXPECT_LT(pose.reprojection_error_px, 0.05);
+  // The posterior std is far below the prior's.
+  EXPECT_LT(sigma.x(), 0.05);
+  EXPECT_LT(sigma.z(), 0.05);
+}
+
+TEST(CuboidPnPRefineTest, TightPriorAgainstNoisyCornersStaysNearThePrior) {
+  const CameraIntrinsics cam = testCamera();
+  const CornerArray corners = project(cam, testPose());
+  const CuboidPnP pnp;
+  const Eigen::Vector3d prior(0.8 * 1.3, 1.0, 0.6 * 0.75);
+  Eigen::Vector3d dims = prior, sigma(0.001, 0.1, 0.001);
+  CuboidPose pose = pnp.solve(corners, constantSigma(30.0), allCorners(), dims, cam);
+  ASSERT_TRUE(pose.valid);
+  pnp.refineDimensions(corners, constantSigma(30.0), allCorners(), cam, &pose, &dims, &sigma);
+  EXPECT_NEAR(dims.x(), prior.x(), 2e-3);
+  EXPECT_NEAR(dims.z(), prior.z(), 2e-3);
+}
+
+TEST(CuboidPnPRefineTest, RejectsAnInvalidStart) {
+  const CameraIntrinsics cam = testCamera();
+  const CuboidPnP pnp;
+  CuboidPose pose;  // not valid
+  Eigen::Vector3d dims = kDims, sigma(0.1, 0.1, 0.1);
+  EXPECT_FALSE(pnp.refineDimensions(project(cam, testPose()), constantSigma(1.0), allCorners(), cam, &pose, &dims,
+                                    &sigma));
+  EXPECT_EQ(dims, kDims);
+}

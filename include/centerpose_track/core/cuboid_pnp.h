@@ -62,6 +62,19 @@ class CuboidPnP {
                    const Eigen::Vector3d& dimensions_rel, const CameraIntrinsics& camera,
                    const CuboidPose* initial_guess = nullptr) const;
 
+  // The cuboid's shape from its corners (not in the paper, where PnP takes the
+  // dimensions as given): eight projected corners fix a cuboid's relative
+  // dimensions as well as its pose, so width and depth (height stays 1) are
+  // estimated jointly with the pose, by Levenberg-Marquardt on
+  //   sum |reprojection / sigma_px|^2 + sum ((log d - log d_prior) / (sigma_d / d_prior))^2,
+  // the prior being the network's (or the dimension filter's) estimate.
+  // Starts from a valid `pose` solved with `dimensions_rel` (solve() above) and
+  // replaces it, `dimensions_rel` and `dimensions_sigma` (the posterior std)
+  // when the cost drops; false (nothing changed) otherwise.
+  bool refineDimensions(const CornerArray& corner_px, const CornerArray& sigma_px, const CornerMask& use,
+                        const CameraIntrinsics& camera, CuboidPose* pose, Eigen::Vector3d* dimensions_rel,
+                        Eigen::Vector3d* dimensions_sigma) const;
+
  private:
   int min_corners_ = 4;
   int epnp_below_ = 6;

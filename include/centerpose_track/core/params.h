@@ -46,6 +46,12 @@ struct CoreParams {
   // --- PnP (SPEC 3) ---
   int pnp_min_corners = 4;
   int pnp_epnp_below = 6;            // EPnP start with fewer corners than this
+  // Width and depth estimated with the pose from the corners, the network's or
+  // the filter's dimensions as the prior (CuboidPnP::refineDimensions).
+  // Off: with the simulated network (3 px corners, 25 % dimension noise) it
+  // lifts AP@0.5 from 0.02 to 0.31 frame by frame and 0.71 to 0.82 tracked, but
+  // the shipped model's corners are not cuboid-shaped enough (its IoU drops).
+  bool pnp_refine_dimensions = false;
 
   // --- Prior renderer (SPEC 5) ---
   double prior_min_score = 0.1;      // tracks drawn at or above this score

@@ -71,7 +71,10 @@ class Tracker {
 };
 
 // Frame-by-frame decoding without tracking ("CenterPose"): PnP on all finite
-// fused corners of one detection with its own dimensions.
-CuboidPose solveDetection(const Detection& detection, const CameraIntrinsics& camera, const CoreParams& params);
+// fused corners of one detection with its own dimensions, refined jointly with
+// the pose when params.pnp_refine_dimensions; the dimensions used (and their
+// std) go to the optional outputs.
+CuboidPose solveDetection(const Detection& detection, const CameraIntrinsics& camera, const CoreParams& params,
+                          Eigen::Vector3d* dimensions_rel = nullptr, Eigen::Vector3d* dimensions_sigma = nullptr);
 
 }  // namespace centerpose_track
