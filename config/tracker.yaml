@@ -66,6 +66,7 @@ core:
   association: greedy          # greedy (score order) or hungarian
   use_kalman_filter: true      # Kalman filter on the corners (SPEC 4.5)
   use_dimension_filter: true   # Bayesian filter on the dimensions (SPEC 4.6)
+  relabel_half_turn: true      # a detection with front and back swapped against its track is relabelled before the update
   new_thresh: 0.3              # a detection starts a track above this score
   max_age: 5                   # frames a track coasts unmatched before it dies
   confirm_hits: 2              # matched frames before a track is CONFIRMED

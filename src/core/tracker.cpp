@@ -21,6 +21,35 @@ CornerArray cornerVelocity(const Detection& d) {
   return v;
 }
 
+// The detection with its corners relabelled as the same box turned half a turn
+// about up (front <-> back), every per-corner field alike.
+Detection halfTurnRelabelled(const Detection& d) {
+  Detection r = d;
+  for (int i = 0; i < kNumCorners; ++i) {
+    const int j = halfTurnAboutUpCorner(i);
+    r.corner_disp_px[i] = d.corner_disp_px[j];
+    r.corner_disp_sigma_px[i] = d.corner_disp_sigma_px[j];
+    r.corner_hm_px[i] = d.corner_hm_px[j];
+    r.corner_hm_sigma_px[i] = d.corner_hm_sigma_px[j];
+    r.corner_hm_score[i] = d.corner_hm_score[j];
+    r.corner_hm_valid[i] = d.corner_hm_valid[j];
+    r.corner_px[i] = d.corner_px[j];
+    r.corner_sigma_px[i] = d.corner_sigma_px[j];
+    r.tracking_hp_px[i] = d.tracking_hp_px[j];
+  }
+  return r;
+}
+
+// Sum of squared distances between finite corner pairs, over `expected`.
+double labellingCost(const CornerArray& corner_px, const CornerArray& expected_px, bool half_turn) {
+  double cost = 0.0;
+  for (int i = 0; i < kNumCorners; ++i) {
+    const Eigen::Vector2d& c = corner_px[half_turn ? halfTurnAboutUpCorner(i) : i];
+    if (c.allFinite() && expected_px[i].allFinite()) cost += (c - expected_px[i]).squaredNorm();
+  }
+  return cost;
+}
+
 Eigen::Vector2d meanVelocity(const CornerKalmanFilter& kf) {
   Eigen::Vector2d sum = Eigen::Vector2d::Zero();
   int n = 0;
@@ -78,10 +107,20 @@ const std::vector<Track>& Tracker::step(const std::vector<Detection>& detections
   return tracks_;
 }
 
-void Tracker::updateMatched(Track& track, TrackFilters& filters, const Detection& detection) {
+void Tracker::updateMatched(Track& track, TrackFilters& filters, const Detection& matched) {
+  filters.corners.predict();
+  // Not in the paper: a detection whose corners match the track better after a
+  // half turn about up (front and back confused, the same box in space) is
+  // relabelled first; fusing it as it is would average each corner with its
+  // opposite one and shrink the box.
+  CornerArray expected_px = track.corner_px;
+  if (params_.use_kalman_filter)
+    for (int i = 0; i < kNumCorners; ++i) expected_px[i] = filters.corners.position(i);
+  const bool relabel = params_.relabel_half_turn && labellingCost(matched.corner_px, expected_px, true) <
+                                                         labellingCost(matched.corner_px, expected_px, false);
+  const Detection detection = relabel ? halfTurnRelabelled(matched) : matched;
   const CornerArray velocity = cornerVelocity(detection);
   const CornerArray* velocity_px = detection.has_tracking ? &velocity : nullptr;
-  filters.corners.predict();
   filters.corners.update(detection.corner_px, detection.corner_sigma_px, velocity_px);
   filters.dimensions.update(detection.dimensions_rel, detection.dimensions_sigma);
   if (!params_.use_kalman_filter) {  // "w/o filtering": the detection as it is

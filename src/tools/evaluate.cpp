@@ -45,6 +45,7 @@ void usage() {
          "  --noisy-seed S        (default 7)\n"
          " tracker (CoreParams, SPEC 4; defaults as in params.h):\n"
          "  --process-noise PX2   Kalman process noise Q\n"
+         "  --relabel 0|1         relabel detections turned half a turn against their track (default 1)\n"
          "  --refine-dims 0|1     width and depth refined with the pose (default 0)\n"
          "  --vis-thresh F        detection score threshold\n"
          "  --new-thresh F        track birth threshold\n"
@@ -118,6 +119,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--sim-corner-miss") r.sim.heatmap_corner_miss_probability = std::stod(value());
     else if (a == "--sim-false-peak") r.sim.false_peak_probability = std::stod(value());
     else if (a == "--process-noise") r.core.process_noise_px2 = std::stod(value());
+    else if (a == "--relabel") r.core.relabel_half_turn = std::stoi(value()) != 0;
     else if (a == "--refine-dims") r.core.pnp_refine_dimensions = std::stoi(value()) != 0;
     else if (a == "--vis-thresh") r.core.vis_thresh = std::stod(value());
     else if (a == "--new-thresh") r.core.new_thresh = std::stod(value());

@@ -490,3 +490,45 @@ TEST(TrackerTest, SolveDetectionRecoversTheDetectionsPose) {
   ASSERT_TRUE(pose.valid);
   EXPECT_LT((pose.T_camera_object.translation() - object.pose(50).translation()).norm(), 1e-6);
 }
+
+// Every 4th detection names front and back the other way round (the same box
+// in space). With relabelling the track keeps its labels and its corners stay
+// on the box; without it each corner is pulled towards its opposite one.
+TEST(TrackerTest, HalfTurnLabelledDetectionsAreRelabelledBeforeTheUpdate) {
+  EXPECT_EQ(halfTurnAboutUpCorner(0), 5);  // corner 1 (---) <-> corner 6 (+-+)
+  EXPECT_EQ(halfTurnAboutUpCorner(2), 7);  // corner 3 (-+-) <-> corner 8 (+++)
+  const CameraIntrinsics cam = testCamera();
+  int a, b;
+  SimObject object = crossingScene(5, &a, &b)[0];
+  object.pose = [](int) { return uprightPose(Eigen::Vector3d(0.2, 0.1, 5.0), 0.5); };
+  CornerArray truth;
+  Eigen::Vector2d c;
+  Eigen::Vector4d box;
+  projectBox(cam, object.pose(0), object.dims_rel, &truth, &c, &box);
+  double rms_by_mode[2];
+  for (bool relabel : {false, true}) {
+    CoreParams params;
+    params.relabel_half_turn = relabel;
+    Tracker tracker(params);
+    std::mt19937 rng(3);
+    double sq = 0.0;
+    int n = 0;
+    for (int f = 1; f <= 60; ++f) {
+      Detection d = simulateDetection(cam, object, f, Noise(), true, rng);
+      if (f % 4 == 0) {
+        const Detection straight = d;
+        for (int i = 0; i < kNumCorners; ++i) {
+          d.corner_px[i] = straight.corner_px[halfTurnAboutUpCorner(i)];
+          d.tracking_hp_px[i] = straight.tracking_hp_px[halfTurnAboutUpCorner(i)];
+        }
+      }
+      const std::vector<Track>& tracks = tracker.step({d}, cam);
+      ASSERT_EQ(tracks.size(), 1u);
+      if (f > 10)
+        for (int i = 0; i < kNumCorners; ++i, ++n) sq += (tracks[0].corner_px[i] - truth[i]).squaredNorm();
+    }
+    rms_by_mode[relabel] = std::sqrt(sq / n);
+  }
+  EXPECT_LT(rms_by_mode[1], 1.5 * Noise().corner_px);
+  EXPECT_GT(rms_by_mode[0], 5.0 * rms_by_mode[1]);
+}

@@ -22,6 +22,12 @@ constexpr std::array<std::array<int, 3>, kNumKeypoints> kKeypointSigns = {{
     {{+1, -1, -1}}, {{+1, -1, +1}}, {{+1, +1, -1}}, {{+1, +1, +1}},
 }};
 
+// Corner index (0-based, corner keypoint i + 1) that takes corner i's place
+// when the cuboid turns half a turn about its up axis (y): x and z change sign,
+// i.e. the x and z bits of i flip. The box in space is the same; only the
+// labels (front <-> back) differ.
+constexpr int halfTurnAboutUpCorner(int i) { return i ^ 0b101; }
+
 // The 12 edges as keypoint index pairs: 4 along x, 4 along y, 4 along z.
 constexpr std::array<std::pair<int, int>, 12> kCuboidEdges = {{
     {1, 5}, {2, 6}, {3, 7}, {4, 8},  // x

@@ -27,6 +27,9 @@ struct CoreParams {
   // fused corners and dimensions are used directly, tracks still associate).
   bool use_kalman_filter = true;
   bool use_dimension_filter = true;
+  // A matched detection closer to its track after a half turn about up (front
+  // and back confused) is relabelled before the update (not in the paper).
+  bool relabel_half_turn = true;
   double new_thresh = 0.3;           // births above this score
   int max_age = 5;                   // frames a track may coast unmatched
   int confirm_hits = 2;              // hits before a tentative track is confirmed
