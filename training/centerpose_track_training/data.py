@@ -53,10 +53,25 @@ def frame_objects(seq, index, categories=None):
     return objs
 
 
-def normalise(image_bgr_u8):
+def normalise_reference(image_bgr_u8):
     """SPEC section 1: /255, minus mean, divided by std; HWC BGR -> CHW float32."""
     x = (image_bgr_u8.astype(np.float32) / 255.0 - MEAN_BGR) / STD_BGR
     return np.ascontiguousarray(x.transpose(2, 0, 1))
+
+
+# normalise_reference per channel and 8-bit value, the same float32 operations:
+# a table look-up gives identical numbers in a tenth of the time (the data
+# loader shares the 2 cores with the training step).
+_NORMALISE_TABLE = np.stack([(np.arange(256, dtype=np.float32) / 255.0 - np.float32(MEAN_BGR[c]))
+                             / np.float32(STD_BGR[c]) for c in range(3)])
+
+
+def normalise(image_bgr_u8):
+    """normalise_reference by table look-up (uint8 HWC BGR in, CHW float32 out)."""
+    out = np.empty((3,) + image_bgr_u8.shape[:2], np.float32)
+    for c in range(3):
+        np.take(_NORMALISE_TABLE[c], image_bgr_u8[:, :, c], out=out[c])
+    return out
 
 
 def warp(image, affine, input_size):
@@ -83,11 +98,13 @@ def colour_jitter(rng, images, strength):
     c = 1.0 + rng.uniform(-strength, strength)
     gain = 1.0 + rng.uniform(-strength / 2, strength / 2, 3)
     out = []
+    levels = np.arange(256, dtype=np.float32)
     for im in images:
-        x = im.astype(np.float32)
-        mean = x.mean()
-        x = ((x - mean) * c + mean + b) * gain
-        out.append(np.clip(x, 0, 255).astype(np.uint8))
+        mean = np.float32(im.mean(dtype=np.float64))
+        # Per channel and 8-bit value: clip(((x - mean) c + mean + b) gain), as a look-up table.
+        lut = np.stack([np.clip(((levels - mean) * np.float32(c) + mean + np.float32(b)) * np.float32(g), 0, 255)
+                        for g in gain], axis=1).astype(np.uint8)
+        out.append(cv2.LUT(im, lut.reshape(256, 1, 3)))
     return out
 
 

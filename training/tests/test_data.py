@@ -22,6 +22,26 @@ def corners_cells(sample):
     return sample["hps"][:, cy, cx].numpy().reshape(8, 2) + [cx, cy]
 
 
+class ImageOpsTest(unittest.TestCase):
+    def test_table_normalise_equals_the_formula(self):
+        im = np.random.default_rng(0).integers(0, 256, (37, 53, 3), dtype=np.uint8)
+        np.testing.assert_array_equal(D.normalise(im), D.normalise_reference(im))
+
+    def test_colour_jitter_follows_its_formula(self):
+        # Same draws as colour_jitter, the formula on float pixels; the table may
+        # round a level differently at an exact .0 boundary only.
+        im = np.random.default_rng(1).integers(0, 256, (40, 30, 3), dtype=np.uint8)
+        out = D.colour_jitter(np.random.default_rng(7), [im], 0.2)[0]
+        rng = np.random.default_rng(7)
+        b = rng.uniform(-0.2, 0.2) * 255.0
+        c = 1.0 + rng.uniform(-0.2, 0.2)
+        gain = 1.0 + rng.uniform(-0.1, 0.1, 3)
+        x = im.astype(np.float64)
+        expected = np.clip(((x - x.mean()) * c + x.mean() + b) * gain, 0, 255).astype(np.uint8)
+        self.assertLessEqual(np.abs(out.astype(int) - expected).max(), 1)
+        self.assertGreater(np.mean(out == expected), 0.99)
+
+
 class SequenceDatasetTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
