@@ -118,7 +118,9 @@ void Tracker::updateMatched(Track& track, TrackFilters& filters, const Detection
     for (int i = 0; i < kNumCorners; ++i) expected_px[i] = filters.corners.position(i);
   const bool relabel = params_.relabel_half_turn && labellingCost(matched.corner_px, expected_px, true) <
                                                          labellingCost(matched.corner_px, expected_px, false);
-  const Detection detection = relabel ? halfTurnRelabelled(matched) : matched;
+  Detection relabelled;  // copied only when needed: this runs per match and frame
+  if (relabel) relabelled = halfTurnRelabelled(matched);
+  const Detection& detection = relabel ? relabelled : matched;
   const CornerArray velocity = cornerVelocity(detection);
   const CornerArray* velocity_px = detection.has_tracking ? &velocity : nullptr;
   filters.corners.update(detection.corner_px, detection.corner_sigma_px, velocity_px);

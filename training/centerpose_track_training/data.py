@@ -53,21 +53,15 @@ def frame_objects(seq, index, categories=None):
     return objs
 
 
-def normalise_reference(image_bgr_u8):
-    """SPEC section 1: /255, minus mean, divided by std; HWC BGR -> CHW float32."""
-    x = (image_bgr_u8.astype(np.float32) / 255.0 - MEAN_BGR) / STD_BGR
-    return np.ascontiguousarray(x.transpose(2, 0, 1))
-
-
-# normalise_reference per channel and 8-bit value, the same float32 operations:
-# a table look-up gives identical numbers in a tenth of the time (the data
-# loader shares the 2 cores with the training step).
+# SPEC section 1 (/255, minus mean, divided by std) per channel and 8-bit value,
+# in float32: a table look-up gives the formula's numbers in a tenth of the time
+# (the data loader shares the 2 cores with the training step).
 _NORMALISE_TABLE = np.stack([(np.arange(256, dtype=np.float32) / 255.0 - np.float32(MEAN_BGR[c]))
                              / np.float32(STD_BGR[c]) for c in range(3)])
 
 
 def normalise(image_bgr_u8):
-    """normalise_reference by table look-up (uint8 HWC BGR in, CHW float32 out)."""
+    """SPEC section 1 normalisation: uint8 HWC BGR in, CHW float32 out."""
     out = np.empty((3,) + image_bgr_u8.shape[:2], np.float32)
     for c in range(3):
         np.take(_NORMALISE_TABLE[c], image_bgr_u8[:, :, c], out=out[c])

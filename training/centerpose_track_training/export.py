@@ -8,10 +8,9 @@ import numpy as np
 import torch
 
 from . import model as M
+from .data import MEAN_BGR, STD_BGR
 
 DEFAULT_OPSET = 11  # no Clip / TopK in the graph, so 11 is safe for OpenCV DNN 4.6
-MEAN_BGR = (0.408, 0.447, 0.470)
-STD_BGR = (0.289, 0.274, 0.278)
 UNCERTAINTY_LAMBDA = 0.25
 
 
@@ -91,7 +90,8 @@ def description_yaml(name, category, input_size, head_channels, preset=""):
     """The model description read by the C++ loadModelDescription (model_description.h;
     format in training/README.md). The ONNX file is <stem>.onnx beside <stem>.yaml."""
     def seq(values):
-        return "[" + ", ".join(repr(float(v)) for v in values) + "]"
+        # 6 digits: the float32 constants print as written (0.408, not 0.40799999).
+        return "[" + ", ".join(f"{float(v):.6g}" for v in values) + "]"
     lines = [
         "%YAML:1.0", "---",
         "# Written by centerpose_track_training.export" + (f" (backbone {preset})" if preset else "") + ".",

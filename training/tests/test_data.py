@@ -25,7 +25,8 @@ def corners_cells(sample):
 class ImageOpsTest(unittest.TestCase):
     def test_table_normalise_equals_the_formula(self):
         im = np.random.default_rng(0).integers(0, 256, (37, 53, 3), dtype=np.uint8)
-        np.testing.assert_array_equal(D.normalise(im), D.normalise_reference(im))
+        expected = ((im.astype(np.float32) / 255.0 - D.MEAN_BGR) / D.STD_BGR).transpose(2, 0, 1)
+        np.testing.assert_array_equal(D.normalise(im), expected)
 
     def test_colour_jitter_follows_its_formula(self):
         # Same draws as colour_jitter, the formula on float pixels; the table may
