@@ -8,7 +8,9 @@
 # CPT_EVAL_DATA (sequence folder), CPT_EVAL_SEED (first seed, 900000),
 # CPT_EVAL_SEQUENCES (4), CPT_EVAL_FRAMES (100), CPT_EVAL_ONNX_SEQUENCES (2),
 # CPT_EVAL_MODEL (ONNX file; default: the newest models/*.onnx; "none" skips it),
-# CPT_EVAL_THREADS (OpenCV threads for the model, 2).
+# CPT_EVAL_THREADS (OpenCV threads for the model, 2), CPT_EVAL_METRIC_SCALES
+# ("height plane": each network is scored with the truth's height and again
+# with the ground plane; see evaluate --metric-scale).
 set -euo pipefail
 REPO=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 WS=${CPT_WS:-$REPO/.ws}
@@ -21,6 +23,7 @@ NSEQ=${CPT_EVAL_SEQUENCES:-4}
 FRAMES=${CPT_EVAL_FRAMES:-100}
 ONNX_NSEQ=${CPT_EVAL_ONNX_SEQUENCES:-2}
 THREADS=${CPT_EVAL_THREADS:-2}
+read -r -a SCALES <<< "${CPT_EVAL_METRIC_SCALES:-height plane}"
 # Training renders seeds 1..120 at 320x240 with 2 objects: same look, other seeds.
 RENDER_ARGS=(--sequences "$NSEQ" --frames "$FRAMES" --width 320 --height 240 --seed "$SEED" --objects 2)
 # The simulated network's noise: harsher than its defaults, so that misses,
@@ -47,10 +50,25 @@ rm -rf "$OUT" && mkdir -p "$OUT"
 networks=()
 status=0
 
+# One network at every metric scale: output folder <name> (height) or
+# <name>_plane; the names that succeed are added to networks.
+run_network() {
+  local name=$1; shift
+  local scale dir
+  for scale in "${SCALES[@]}"; do
+    dir=$name; [ "$scale" = height ] || dir=${name}_$scale
+    if "$BIN/evaluate" --sequences "$DATA" --metric-scale "$scale" --out-dir "$OUT/$dir" "$@" | tee "$OUT/$dir.txt"; then
+      networks+=("$dir")
+    else
+      echo "[eval] $dir failed (see above): its rows are skipped" >&2
+      status=1
+    fi
+  done
+}
+
 # 2. The simulated network (no image read; the prior heatmaps have no effect).
 echo "[eval] simulated network"
-"$BIN/evaluate" --sequences "$DATA" --out-dir "$OUT/simulated" "${SIM_ARGS[@]}" | tee "$OUT/simulated.txt"
-networks+=(simulated)
+run_network simulated "${SIM_ARGS[@]}"
 
 # 3. The shipped model, on fewer sequences (it reads and runs every image).
 MODEL=${CPT_EVAL_MODEL:-$(ls -t "$REPO"/models/*.onnx 2>/dev/null | head -1 || true)}
@@ -60,24 +78,19 @@ if [ -n "${CPT_EVAL_MODEL:-}" ] && [ "$MODEL" != none ] && [ ! -f "$MODEL" ]; th
 fi
 if [ -n "$MODEL" ] && [ "$MODEL" != none ] && [ -f "$MODEL" ]; then
   echo "[eval] model $MODEL on $ONNX_NSEQ sequences"
-  if "$BIN/evaluate" --sequences "$DATA" --max-sequences "$ONNX_NSEQ" --model "$MODEL" --threads "$THREADS" \
-       --out-dir "$OUT/onnx" | tee "$OUT/onnx.txt"; then
-    networks+=(onnx)
-  else
-    echo "[eval] the model run failed (see above): its rows are skipped" >&2
-    status=1
-  fi
+  run_network onnx --max-sequences "$ONNX_NSEQ" --model "$MODEL" --threads "$THREADS"
 else
   echo "[eval] no models/*.onnx: the model rows are skipped"
 fi
 
 # 4. Both tables in one file each (one section per network), CSVs with a
-#    network column, and plots of frame-by-frame against the full tracker.
+#    network column (onnx_plane: the model on the ground plane), and plots of frame-by-frame against the full tracker.
 for t in table1 table2; do
   : > "$OUT/$t.md"
   for n in "${networks[@]}"; do
     title="simulated network"
-    [ "$n" = onnx ] && title="model $(basename "$MODEL")"
+    [ "${n%_plane}" = onnx ] && title="model $(basename "$MODEL")"
+    if [ "${n%_plane}" = "$n" ]; then title="$title, at the truth's height"; else title="$title, on the ground plane"; fi
     { echo "# $title"; echo; cat "$OUT/$n/$t.md"; } >> "$OUT/$t.md"
   done
   head -1 "$OUT/${networks[0]}/$t.csv" | sed 's/^/network,/' > "$OUT/$t.csv"

@@ -460,6 +460,10 @@ bool runEvaluation(const std::vector<Sequence>& sequences, const std::vector<std
     result->notes.push_back(
         "Prior heatmaps: rendered from the previous step's tracks for CenterPoseTrack rows; zeros for frame by "
         "frame and \"w/ filtering\".");
+  result->notes.push_back(options.eval.metric_scale == MetricScale::kGroundPlane
+                              ? "Metric scale: each prediction stands on the ground plane (Objectron's "
+                                "ground-plane rescaling; the truth's height where its bottom is above the horizon)."
+                              : "Metric scale: each prediction at the height of the ground truth it is compared with.");
   result->notes.push_back(
       "Frame by frame: PnP per detection; tracker rows: the tracks that pass the output gate. 2D error: mean "
       "corner distance in normalised image coordinates; consistency: mean world-frame 3D IoU between a track's "

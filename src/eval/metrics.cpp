@@ -4,6 +4,7 @@
 #include "centerpose_track/eval/metrics.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -69,6 +70,24 @@ OrientedBox metricBox(const Eigen::Isometry3d& T_frame_object_rel, const Eigen::
   box.pose.translation() *= scale;
   box.dimensions = dimensions_rel * scale;
   return box;
+}
+
+double groundPlaneScale(const Eigen::Isometry3d& T_camera_object_rel, const Eigen::Vector3d& dimensions_rel,
+                        const Eigen::Vector4d& plane_camera) {
+  const Eigen::Vector3d n = plane_camera.head<3>();
+  const double d = plane_camera.w();
+  const Keypoints3d corners_object = cuboidKeypoints(dimensions_rel);
+  std::array<double, kNumCorners> height_along_n;
+  for (int i = 0; i < kNumCorners; ++i) height_along_n[i] = n.dot(T_camera_object_rel * corners_object[i + 1]);
+  std::sort(height_along_n.begin(), height_along_n.end());
+  // A corner at s * c lies on the plane when s (n . c) = -d; the camera must be
+  // above the plane (d > 0) and the corner below it (n . c < 0).
+  double sum = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    if (!(height_along_n[i] < 0.0) || !(d > 0.0)) return kNaN;
+    sum += -d / height_along_n[i];
+  }
+  return sum / 4.0;
 }
 
 SymmetricIou bestIouAboutUpAxis(const OrientedBox& predicted, const OrientedBox& truth, int num_steps) {
@@ -176,14 +195,38 @@ void ObjectronEvaluator::beginSequence() {
   frame_ = 0;
 }
 
+namespace {
+// The relative box of a prediction times a scale factor.
+OrientedBox scaledBox(const EvalPrediction& prediction, double scale) {
+  return metricBox(prediction.T_camera_object, prediction.dimensions_rel, scale * prediction.dimensions_rel.y());
+}
+}  // namespace
+
+double ObjectronEvaluator::metricScale(const EvalPrediction& prediction, double height_m,
+                                       const Eigen::Vector4d& plane_camera) const {
+  if (params_.metric_scale == MetricScale::kGroundPlane) {
+    const double s = groundPlaneScale(prediction.T_camera_object, prediction.dimensions_rel, plane_camera);
+    if (std::isfinite(s)) return s;  // else the height, below: the box is still scored
+  }
+  return height_m / prediction.dimensions_rel.y();
+}
+
 void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions,
                                   const std::vector<EvalGroundTruth>& truths, const CameraIntrinsics& camera,
                                   const Eigen::Isometry3d& T_world_camera) {
   const int steps = params_.symmetric ? params_.symmetric_steps : 0;
   ++num_frames_;
   num_ground_truths_ += int(truths.size());
+  // The support plane in this camera's frame: n_c = R_wc^T n_w, d_c = n_w . t_wc + d_w.
+  const Eigen::Vector3d n_world = params_.ground_plane_world.head<3>();
+  Eigen::Vector4d plane_camera;
+  plane_camera << T_world_camera.linear().transpose() * n_world,
+      n_world.dot(T_world_camera.translation()) + params_.ground_plane_world.w();
+  const auto metric = [&](const EvalPrediction& pred, double height_m) {
+    return scaledBox(pred, metricScale(pred, height_m, plane_camera));
+  };
 
-  // 1. Every prediction against every ground truth, at that truth's scale.
+  // 1. Every prediction against every ground truth, at that truth's scale (or the plane's).
   std::vector<double> scores;
   std::vector<std::vector<double>> iou(predictions.size(), std::vector<double>(truths.size(), 0.0));
   std::vector<std::vector<Eigen::Isometry3d>> best_pose(predictions.size(),
@@ -193,7 +236,7 @@ void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions
     scores.push_back(pred.score);
     for (size_t g = 0; g < truths.size(); ++g) {
       const OrientedBox truth(truths[g].T_camera_object, truths[g].dimensions_m);
-      const OrientedBox box = metricBox(pred.T_camera_object, pred.dimensions_rel, truths[g].dimensions_m.y());
+      const OrientedBox box = metric(pred, truths[g].dimensions_m.y());
       const SymmetricIou result = compareBoxes(box, truth, steps);
       iou[p][g] = result.iou;
       best_pose[p][g] = result.best_pose;
@@ -225,7 +268,7 @@ void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions
       const Viewpoint v_truth = viewpointOf(truth.T_camera_object);
       record.azimuth_error_deg = wrappedAngleErrorDeg(v_pred.azimuth_deg, v_truth.azimuth_deg);
       record.elevation_error_deg = wrappedAngleErrorDeg(v_pred.elevation_deg, v_truth.elevation_deg);
-      const OrientedBox box = metricBox(pred.T_camera_object, pred.dimensions_rel, truth.dimensions_m.y());
+      const OrientedBox box = metric(pred, truth.dimensions_m.y());
       record.rotation_error_deg = cuboidRotationErrorDeg(box.pose.linear(), truth.T_camera_object.linear());
       record.translation_error_rel = (box.pose.translation() - truth.T_camera_object.translation()).norm() /
                                      std::max(truth.T_camera_object.translation().norm(), 1e-9);
@@ -244,9 +287,10 @@ void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions
     double height_m = pred.height_m;
     if (!(height_m > 0.0) && g >= 0) height_m = truths[g].dimensions_m.y();
     if (!(height_m > 0.0)) height_m = history.height_m;
-    if (height_m > 0.0) {
-      history.height_m = height_m;
-      const OrientedBox box_camera = metricBox(pred.T_camera_object, pred.dimensions_rel, height_m);
+    if (height_m > 0.0) history.height_m = height_m;
+    const double scale = metricScale(pred, height_m, plane_camera);  // 0 without plane or height
+    if (scale > 0.0) {
+      const OrientedBox box_camera = scaledBox(pred, scale);
       const OrientedBox box_world(T_world_camera * box_camera.pose, box_camera.dimensions);
       if (!history.boxes.empty() && history.boxes.back().frame == frame_ - 1) {
         const Eigen::Isometry3d& previous = history.boxes.back().box.pose;

@@ -35,6 +35,9 @@ void usage() {
          "  --csv FILE            per-frame CSV only (scripts/plot_sequence_errors.py input)\n"
          "  --json FILE           summary only\n"
          "  --symmetric           best IoU about the up axis (bottle, cup)\n"
+         "  --metric-scale NAME   height (the truth's; default) or plane (the box stands on the ground plane)\n"
+         "  --ground-plane A,B,C,D  the plane A x + B y + C z + D = 0 in the world frame, normal up\n"
+         "                        (default 0,0,1,0: the renderer's floor)\n"
          "  --min-visible F       ground truths less visible than F are not counted (default 0.1)\n"
          "  --max-frames N        frames per sequence (default all)\n"
          "  --max-sequences N     the first N sequences (by name; default all)\n"
@@ -47,6 +50,7 @@ void usage() {
          "  --process-noise PX2   Kalman process noise Q\n"
          "  --relabel 0|1         relabel detections turned half a turn against their track (default 1)\n"
          "  --refine-dims 0|1     width and depth refined with the pose (default 0)\n"
+         "  --dimension-filter 0|1  fused dimensions of the track, or the last detection's (default 1)\n"
          "  --vis-thresh F        detection score threshold\n"
          "  --new-thresh F        track birth threshold\n"
          "  --hm-hp-thresh F      heatmap corner score threshold (above 1: displacement corners only)\n"
@@ -70,6 +74,23 @@ std::vector<std::string> splitList(const std::string& s) {
   while (std::getline(ss, item, ','))
     if (!item.empty()) out.push_back(item);
   return out;
+}
+
+MetricScale parseMetricScale(const std::string& name) {
+  if (name == "height") return MetricScale::kTruthHeight;
+  if (name == "plane") return MetricScale::kGroundPlane;
+  throw std::runtime_error("--metric-scale: height or plane, not " + name);
+}
+
+// "A,B,C,D" with (A, B, C) normalised (D scaled with it).
+Eigen::Vector4d parsePlane(const std::string& text) {
+  const std::vector<std::string> items = splitList(text);
+  if (items.size() != 4) throw std::runtime_error("--ground-plane: four numbers A,B,C,D");
+  Eigen::Vector4d plane;
+  for (int i = 0; i < 4; ++i) plane[i] = std::stod(items[i]);
+  const double norm = plane.head<3>().norm();
+  if (!(norm > 0.0)) throw std::runtime_error("--ground-plane: the normal (A, B, C) is zero");
+  return plane / norm;
 }
 
 bool contains(const std::vector<std::string>& list, const std::string& s) {
@@ -102,6 +123,8 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--csv") o->csv = value();
     else if (a == "--json") o->json = value();
     else if (a == "--symmetric") r.eval.symmetric = true;
+    else if (a == "--metric-scale") r.eval.metric_scale = parseMetricScale(value());
+    else if (a == "--ground-plane") r.eval.ground_plane_world = parsePlane(value());
     else if (a == "--min-visible") r.min_visible = std::stod(value());
     else if (a == "--max-frames") r.max_frames = std::stoi(value());
     else if (a == "--max-sequences") o->max_sequences = std::stoi(value());
@@ -121,6 +144,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--process-noise") r.core.process_noise_px2 = std::stod(value());
     else if (a == "--relabel") r.core.relabel_half_turn = std::stoi(value()) != 0;
     else if (a == "--refine-dims") r.core.pnp_refine_dimensions = std::stoi(value()) != 0;
+    else if (a == "--dimension-filter") r.core.use_dimension_filter = std::stoi(value()) != 0;
     else if (a == "--vis-thresh") r.core.vis_thresh = std::stod(value());
     else if (a == "--new-thresh") r.core.new_thresh = std::stod(value());
     else if (a == "--hm-hp-thresh") r.core.hm_hp_thresh = std::stod(value());

@@ -357,3 +357,53 @@ TEST(ObjectronEvaluatorTest, RecordsWhatLimitsTheIouOfAMatch) {
   EXPECT_NEAR(r.translation_error_rel, 0.05, 1e-9);
   EXPECT_NEAR(r.rotation_error_deg, 4.0, 1e-6);
 }
+
+// The test scene's object (centre y = 0, height 0.5) stands on the plane y = -0.25 of its world (y up).
+const Eigen::Vector4d kSceneFloorWorld(0, 1, 0, 0.25);
+
+Eigen::Vector4d planeInCamera(const Eigen::Vector4d& plane_world, const Eigen::Isometry3d& T_world_camera) {
+  Eigen::Vector4d plane;
+  plane << T_world_camera.linear().transpose() * plane_world.head<3>(),
+      plane_world.head<3>().dot(T_world_camera.translation()) + plane_world.w();
+  return plane;
+}
+
+TEST(MetricScaleTest, GroundPlaneScalePutsTheBottomFaceOnTheFloor) {
+  const Scene scene;
+  const EvalGroundTruth gt = scene.truth(2);
+  // Any relative scale: the plane recovers the metric one.
+  EvalPrediction p = perfectPrediction(gt, 1, 0.9);
+  p.T_camera_object.translation() /= 3.7;
+  p.dimensions_rel /= 3.7;
+  const Eigen::Vector4d floor_camera = planeInCamera(kSceneFloorWorld, scene.worldCamera(2));
+  EXPECT_NEAR(groundPlaneScale(p.T_camera_object, p.dimensions_rel, floor_camera), 0.5 * 3.7, 1e-9);
+  // A camera under the plane cannot see a box standing on it.
+  const Eigen::Vector4d ceiling_camera = planeInCamera({0, 1, 0, -1.0}, scene.worldCamera(2));
+  EXPECT_TRUE(std::isnan(groundPlaneScale(p.T_camera_object, p.dimensions_rel, ceiling_camera)));
+}
+
+TEST(ObjectronEvaluatorTest, GroundPlaneScaleKeepsTheFootprintOfATooTallBox) {
+  const Scene scene;
+  const EvalGroundTruth gt = scene.truth(0);
+  // Predicted 20 % too tall, on the true footprint, in relative units.
+  const double h = scene.dimensions_m.y();
+  Eigen::Isometry3d T_world_pred = scene.T_world_object;
+  T_world_pred.translation().y() += 0.1 * h;
+  EvalPrediction p = perfectPrediction(gt, 1, 0.9);
+  p.T_camera_object = scene.worldCamera(0).inverse() * T_world_pred;
+  p.T_camera_object.translation() /= 1.2 * h;
+  p.dimensions_rel = Eigen::Vector3d(scene.dimensions_m.x(), 1.2 * h, scene.dimensions_m.z()) / (1.2 * h);
+
+  EvaluatorParams plane_params;
+  plane_params.metric_scale = MetricScale::kGroundPlane;
+  plane_params.ground_plane_world = kSceneFloorWorld;
+  ObjectronEvaluator by_plane(plane_params), by_height;
+  by_plane.addFrame({p}, {gt}, scene.camera, scene.worldCamera(0));
+  by_height.addFrame({p}, {gt}, scene.camera, scene.worldCamera(0));
+  // The plane keeps the footprint: the prediction holds the truth, IoU = 1 / 1.2.
+  EXPECT_NEAR(by_plane.records()[0].iou, 1.0 / 1.2, 1e-6);
+  EXPECT_NEAR(by_plane.records()[0].translation_error_rel,
+              0.1 * h / gt.T_camera_object.translation().norm(), 1e-9);
+  // The truth's height shrinks the box towards the camera instead.
+  EXPECT_LT(by_height.records()[0].iou, 0.75);
+}

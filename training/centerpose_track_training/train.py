@@ -39,6 +39,8 @@ def parse_args(argv=None):
     p.add_argument("--lr-drops", type=float, nargs="*", default=[0.6, 0.85],
                    help="fractions of --steps where the rate drops 10x")
     p.add_argument("--clip-grad", type=float, default=100.0)
+    p.add_argument("--loss-weight", nargs="*", default=[], metavar="TERM=W",
+                   help=f"override loss weights (terms: {', '.join(L.DEFAULT_WEIGHTS)})")
     p.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
     p.add_argument("--workers", type=int, default=1, help="data loader processes")
     p.add_argument("--checkpoint-every", type=int, default=100)
@@ -67,7 +69,23 @@ def parse_args(argv=None):
     p.add_argument("--render-seed", type=int, default=1000, help="sequence i uses seed S + i")
     p.add_argument("--render-jpeg-quality", type=int, default=92, help="0: PNG images (~5x the disk)")
     p.add_argument("--render-processes", type=int, default=2, help="renderer processes in parallel")
-    return p.parse_args(argv)
+    a = p.parse_args(argv)
+    a.loss_weights = parse_loss_weights(p, a.loss_weight)
+    return a
+
+
+def parse_loss_weights(parser, items):
+    """["scale_l1=4", ...] -> {"scale_l1": 4.0}; unknown terms are an error."""
+    weights = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or name not in L.DEFAULT_WEIGHTS:
+            parser.error(f"--loss-weight {item}: expected TERM=W with TERM one of {', '.join(L.DEFAULT_WEIGHTS)}")
+        try:
+            weights[name] = float(value)
+        except ValueError:
+            parser.error(f"--loss-weight {item}: {value!r} is not a number")
+    return weights
 
 
 def find_renderer(explicit=None):
@@ -217,7 +235,7 @@ def train(a):
             for g in opt.param_groups:
                 g["lr"] = learning_rate(a, step)
             outputs = net(batch["image"], batch["pre_img"], batch["pre_hm"], batch["pre_hm_hp"])
-            total, terms = L.centerpose_track_loss(outputs, batch)
+            total, terms = L.centerpose_track_loss(outputs, batch, a.loss_weights)
             opt.zero_grad()
             total.backward()
             grad_norm = torch.nn.utils.clip_grad_norm_(net.parameters(), a.clip_grad)

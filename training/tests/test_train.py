@@ -74,3 +74,13 @@ synthetic.write_dataset(a.output, int(a.sequences), int(a.frames), int(a.width),
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class LossWeightArgumentTest(unittest.TestCase):
+    def test_overrides_are_parsed_and_checked(self):
+        a = TR.parse_args(["--loss-weight", "scale_l1=4", "hps=0.5"])
+        self.assertEqual(a.loss_weights, {"scale_l1": 4.0, "hps": 0.5})
+        self.assertEqual(TR.parse_args([]).loss_weights, {})
+        for bad in ("scale_l2=1", "scale_l1", "scale_l1=x"):
+            with self.assertRaises(SystemExit):
+                TR.parse_args(["--loss-weight", bad])

@@ -44,6 +44,16 @@ double wrappedAngleErrorDeg(double a_deg, double b_deg);
 OrientedBox metricBox(const Eigen::Isometry3d& T_frame_object_rel, const Eigen::Vector3d& dimensions_rel,
                       double height_m);
 
+// Objectron's other way to metric scale, for a box standing on a known support
+// plane (n . x + d = 0 in the camera frame, n unit): the scale that puts the
+// four corners lowest along n on the plane, the mean of the four corners'
+// scales. Unlike the height, it needs nothing of the true box, and the depth
+// then comes from where the box touches the floor rather than from its apparent
+// size. NaN when those corners do not lie on the plane's side of the camera
+// (a box predicted above the horizon).
+double groundPlaneScale(const Eigen::Isometry3d& T_camera_object_rel, const Eigen::Vector3d& dimensions_rel,
+                        const Eigen::Vector4d& plane_camera);
+
 // Rotation error between two cuboid orientations up to the cuboid's own
 // symmetries (identity, half turns about x, y, z): 0 for the same box in space.
 double cuboidRotationErrorDeg(const Eigen::Matrix3d& R_camera_pred, const Eigen::Matrix3d& R_camera_truth);
@@ -120,6 +130,7 @@ struct EvalPrediction {
   Keypoints2d keypoints_px{};  // projected keypoints (Objectron order), image pixels
   // Metric height if the method knows it (> 0); otherwise the matched ground
   // truth's height is used for the world-frame scores (consistency, jitter).
+  // On the ground plane (MetricScale::kGroundPlane) neither is needed.
   double height_m = 0.0;
 };
 
@@ -130,7 +141,16 @@ struct EvalGroundTruth {
   Keypoints2d keypoints_px{};
 };
 
+// How a prediction of relative scale (height 1) is brought to metric scale
+// (SPEC section 7): with the matched truth's height, or with the ground plane
+// the objects stand on (Objectron's ground-plane rescaling).
+enum class MetricScale { kTruthHeight, kGroundPlane };
+
 struct EvaluatorParams {
+  MetricScale metric_scale = MetricScale::kTruthHeight;
+  // The support plane in the world frame, n . x + d = 0 as (n, d), n unit
+  // and pointing up: the renderer's floor is world z = 0.
+  Eigen::Vector4d ground_plane_world{0, 0, 1, 0};
   double iou_threshold = 0.5;
   double azimuth_threshold_deg = 15.0;
   double elevation_threshold_deg = 10.0;
@@ -157,7 +177,7 @@ struct FrameRecord {
   double azimuth_error_deg = 0.0;
   double elevation_error_deg = 0.0;
   // What limits the IoU of a match (NaN if unmatched), the prediction at the
-  // truth's height: rotation error up to the cuboid's own half-turn symmetries
+  // run's metric scale: rotation error up to the cuboid's half-turn symmetries
   // (the same box in space), centre distance over the truth's range, and the
   // largest relative error of the three dimensions.
   double rotation_error_deg = 0.0;
@@ -220,6 +240,10 @@ class ObjectronEvaluator {
     std::vector<TimedBox> boxes;  // world frame, metric
     double height_m = 0.0;        // last height used
   };
+
+  // Metric scale factor of a prediction: the plane's (when asked and defined),
+  // else height_m / dimensions_rel.y().
+  double metricScale(const EvalPrediction& prediction, double height_m, const Eigen::Vector4d& plane_camera) const;
 
   EvaluatorParams params_;
   int sequence_ = 0;
