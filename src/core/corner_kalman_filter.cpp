@@ -45,6 +45,17 @@ void CornerKalmanFilter::initialise(const Corners& corner_px, const Corners& sig
   initialised_ = true;
 }
 
+void CornerKalmanFilter::halfTurnAboutUp() {
+  for (int i = 0; i < kNumCorners; ++i) {
+    const int j = halfTurnAboutUpCorner(i);
+    if (j < i) continue;  // an involution: swap each pair once
+    for (int axis = 0; axis < 2; ++axis) {
+      std::swap(x_[2 * i + axis], x_[2 * j + axis]);
+      std::swap(P_[2 * i + axis], P_[2 * j + axis]);
+    }
+  }
+}
+
 void CornerKalmanFilter::predict() {
   for (int f = 0; f < kNumFilters; ++f) {
     Eigen::Vector2d& x = x_[f];

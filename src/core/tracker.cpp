@@ -116,8 +116,16 @@ void Tracker::updateMatched(Track& track, TrackFilters& filters, const Detection
   CornerArray expected_px = track.corner_px;
   if (params_.use_kalman_filter)
     for (int i = 0; i < kNumCorners; ++i) expected_px[i] = filters.corners.position(i);
-  const bool relabel = params_.relabel_half_turn && labellingCost(matched.corner_px, expected_px, true) <
-                                                         labellingCost(matched.corner_px, expected_px, false);
+  bool relabel = params_.relabel_half_turn && labellingCost(matched.corner_px, expected_px, true) <
+                                                   labellingCost(matched.corner_px, expected_px, false);
+  filters.half_turns_in_a_row = relabel ? filters.half_turns_in_a_row + 1 : 0;
+  if (relabel && params_.half_turn_track_after > 0 && filters.half_turns_in_a_row >= params_.half_turn_track_after) {
+    // The detections agree with each other against the track: the track's birth
+    // had front and back swapped. Turn the track and take the detection as it is.
+    turnHalfAboutUp(track, filters);
+    filters.half_turns_in_a_row = 0;
+    relabel = false;
+  }
   Detection relabelled;  // copied only when needed: this runs per match and frame
   if (relabel) relabelled = halfTurnRelabelled(matched);
   const Detection& detection = relabel ? relabelled : matched;
@@ -146,6 +154,23 @@ void Tracker::updateMatched(Track& track, TrackFilters& filters, const Detection
   track.hits += 1;
   track.consecutive_misses = 0;
   track.state = track.hits >= params_.confirm_hits ? TrackState::kConfirmed : TrackState::kTentative;
+}
+
+// The same box labelled after a half turn about its up axis: corner i takes
+// corner halfTurnAboutUpCorner(i)'s place. The dimensions do not change, and the
+// pose's covariance (rotation about the camera axes) neither.
+void Tracker::turnHalfAboutUp(Track& track, TrackFilters& filters) {
+  filters.corners.halfTurnAboutUp();
+  const auto corner_px = track.corner_px;
+  const auto corner_sigma_px = track.corner_sigma_px;
+  const auto corner_confidence = track.corner_confidence;
+  for (int i = 0; i < kNumCorners; ++i) {
+    const int j = halfTurnAboutUpCorner(i);
+    track.corner_px[i] = corner_px[j];
+    track.corner_sigma_px[i] = corner_sigma_px[j];
+    track.corner_confidence[i] = corner_confidence[j];
+  }
+  track.pose.T_camera_object.rotate(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()));
 }
 
 void Tracker::coast(Track& track, TrackFilters& filters) {

@@ -49,6 +49,7 @@ void usage() {
          " tracker (CoreParams, SPEC 4; defaults as in params.h):\n"
          "  --process-noise PX2   Kalman process noise Q\n"
          "  --relabel 0|1         relabel detections turned half a turn against their track (default 1)\n"
+         "  --half-turn-track-after N  turn the track instead after N such detections in a row (default 3; 0: never)\n"
          "  --refine-dims 0|1     width and depth refined with the pose (default 0)\n"
          "  --dimension-filter 0|1  fused dimensions of the track, or the last detection's (default 1)\n"
          "  --vis-thresh F        detection score threshold\n"
@@ -143,6 +144,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--sim-false-peak") r.sim.false_peak_probability = std::stod(value());
     else if (a == "--process-noise") r.core.process_noise_px2 = std::stod(value());
     else if (a == "--relabel") r.core.relabel_half_turn = std::stoi(value()) != 0;
+    else if (a == "--half-turn-track-after") r.core.half_turn_track_after = std::stoi(value());
     else if (a == "--refine-dims") r.core.pnp_refine_dimensions = std::stoi(value()) != 0;
     else if (a == "--dimension-filter") r.core.use_dimension_filter = std::stoi(value()) != 0;
     else if (a == "--vis-thresh") r.core.vis_thresh = std::stod(value());

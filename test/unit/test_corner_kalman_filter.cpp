@@ -216,3 +216,24 @@ TEST(CornerKalmanFilterTest, SkipsNonFiniteMeasurements) {
   EXPECT_EQ(fresh.confidence(6, 9, 3, 0.15), 0.0);
   EXPECT_GT(fresh.confidence(0, 9, 3, 0.15), 0.5);
 }
+
+TEST(CornerKalmanFilterTest, HalfTurnAboutUpSwapsStateAndCovarianceOfOppositeCorners) {
+  CornerKalmanFilter::Corners corner_px, sigma_px, velocity_px;
+  for (int i = 0; i < kNumCorners; ++i) {
+    corner_px[i] = Eigen::Vector2d(10.0 * i, 100.0 + i);
+    sigma_px[i] = Eigen::Vector2d(1.0 + i, 2.0 + i);
+    velocity_px[i] = Eigen::Vector2d(i, -i);
+  }
+  CornerKalmanFilter kf(0.05, 20.0);
+  kf.initialise(corner_px, sigma_px, &velocity_px);
+  const CornerKalmanFilter before = kf;
+  kf.halfTurnAboutUp();
+  for (int i = 0; i < kNumCorners; ++i) {
+    const int j = halfTurnAboutUpCorner(i);
+    EXPECT_EQ(kf.position(i), before.position(j));
+    EXPECT_EQ(kf.velocity(i), before.velocity(j));
+    for (int axis = 0; axis < 2; ++axis) EXPECT_EQ(kf.covariance(i, axis), before.covariance(j, axis));
+  }
+  kf.halfTurnAboutUp();  // twice: back where it was
+  for (int i = 0; i < kNumCorners; ++i) EXPECT_EQ(kf.position(i), before.position(i));
+}

@@ -532,3 +532,55 @@ TEST(TrackerTest, HalfTurnLabelledDetectionsAreRelabelledBeforeTheUpdate) {
   EXPECT_LT(rms_by_mode[1], 1.5 * Noise().corner_px);
   EXPECT_GT(rms_by_mode[0], 5.0 * rms_by_mode[1]);
 }
+
+// A track born from a detection with front and back swapped keeps that
+// labelling while single detections disagree, but turns once
+// half_turn_track_after detections in a row do; without the rule it stays
+// turned for good.
+TEST(TrackerTest, TrackBornHalfTurnedIsTurnedBackWhenDetectionsAgreeAgainstIt) {
+  const CameraIntrinsics cam = testCamera();
+  int a, b;
+  SimObject object = crossingScene(5, &a, &b)[0];
+  object.pose = [](int) { return uprightPose(Eigen::Vector3d(0.2, 0.1, 5.0), 0.5); };
+  CornerArray truth;
+  Eigen::Vector2d c;
+  Eigen::Vector4d box;
+  projectBox(cam, object.pose(0), object.dims_rel, &truth, &c, &box);
+  auto turned = [](const Detection& d) {
+    Detection t = d;
+    for (int i = 0; i < kNumCorners; ++i) {
+      t.corner_px[i] = d.corner_px[halfTurnAboutUpCorner(i)];
+      t.tracking_hp_px[i] = d.tracking_hp_px[halfTurnAboutUpCorner(i)];
+    }
+    return t;
+  };
+  auto labelledAsTruth = [&](const Track& track) {
+    double straight = 0.0, swapped = 0.0;
+    for (int i = 0; i < kNumCorners; ++i) {
+      straight += (track.corner_px[i] - truth[i]).squaredNorm();
+      swapped += (track.corner_px[i] - truth[halfTurnAboutUpCorner(i)]).squaredNorm();
+    }
+    return straight < swapped;
+  };
+  for (int after : {0, 3}) {
+    CoreParams params;
+    params.half_turn_track_after = after;
+    Tracker tracker(params);
+    std::mt19937 rng(5);
+    int id = -1;
+    for (int f = 1; f <= 12; ++f) {
+      Detection d = simulateDetection(cam, object, f, Noise(), true, rng);
+      // Frames 1 (the birth), 3 and 9 come turned; the others not.
+      if (f == 1 || f == 3 || f == 9) d = turned(d);
+      const std::vector<Track>& tracks = tracker.step({d}, cam);
+      ASSERT_EQ(tracks.size(), 1u);
+      if (f == 1) id = tracks[0].id;
+      EXPECT_EQ(tracks[0].id, id);
+      // Frames 4, 5 and 6 disagree with the track in a row (frame 2 alone
+      // does not count): with after = 3 the track turns at frame 6 and keeps
+      // to the truth from then on, frame 9 being relabelled.
+      const bool expect_truth = after == 3 && f >= 6;
+      EXPECT_EQ(labelledAsTruth(tracks[0]), expect_truth) << "after " << after << " frame " << f;
+    }
+  }
+}

@@ -40,6 +40,10 @@ class CornerKalmanFilter {
   // Non-finite or non-positive measurements of a coordinate are skipped.
   void update(const Corners& corner_px, const Corners& sigma_px, const Corners* velocity_px = nullptr);
 
+  // Corner i takes corner halfTurnAboutUpCorner(i)'s state and covariance: the
+  // same box labelled after a half turn about its up axis.
+  void halfTurnAboutUp();
+
   bool initialised() const { return initialised_; }
   Eigen::Vector2d position(int corner) const { return {x_[2 * corner](0), x_[2 * corner + 1](0)}; }
   Eigen::Vector2d velocity(int corner) const { return {x_[2 * corner](1), x_[2 * corner + 1](1)}; }

@@ -30,6 +30,10 @@ struct CoreParams {
   // A matched detection closer to its track after a half turn about up (front
   // and back confused) is relabelled before the update (not in the paper).
   bool relabel_half_turn = true;
+  // ... unless that many matched detections in a row needed it: then the track
+  // was the one born with front and back swapped, and the track is turned
+  // instead (its corner filter, corners and pose). 0: never.
+  int half_turn_track_after = 3;
   double new_thresh = 0.3;           // births above this score
   int max_age = 5;                   // frames a track may coast unmatched
   int confirm_hits = 2;              // hits before a tentative track is confirmed

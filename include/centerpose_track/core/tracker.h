@@ -54,11 +54,13 @@ class Tracker {
     CornerKalmanFilter corners;
     DimensionFilter dimensions;
     Eigen::Vector2d center_velocity_px{0, 0};  // per frame, moves coasting tracks
+    int half_turns_in_a_row = 0;               // matched detections relabelled in a row
   };
 
   void birth(const Detection& detection, const CameraIntrinsics& camera);
   void updateMatched(Track& track, TrackFilters& filters, const Detection& detection);
   void coast(Track& track, TrackFilters& filters);
+  void turnHalfAboutUp(Track& track, TrackFilters& filters);
   // Corners, confidences, dimensions, PnP, reprojection and the output gate.
   void refresh(Track& track, TrackFilters& filters, const CameraIntrinsics& camera);
 
