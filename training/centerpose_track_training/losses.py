@@ -19,6 +19,11 @@ DEFAULT_WEIGHTS = {
 # median error 0.19 / 0.28 on x / z against 0.25 / 0.33 for the constant mean).
 # On hps, KLD+ lets hard samples buy a small loss with a large variance; the L1
 # term keeps pulling their corners.
+# b is a squared error in the head's unit. 0.1 suits hps (cells, errors of 1-3),
+# but on scale (errors of 0.05-0.2) it floors the predicted variance: exp(s)
+# stays near sqrt(1 + 2b) - 1 = 0.095 whatever the error, and the dimension
+# filter's weights carry no information. `train --kld-b scale=0.001` gives the
+# scale its own b (not in SPEC 6).
 
 
 def focal_loss(logits, gt, alpha=2.0, beta=4.0):
@@ -57,11 +62,14 @@ def kld_plus_optimal_s(a, b=KLD_BETA2):
     return math.log(math.sqrt(1.0 + 2.0 * c) - 1.0)
 
 
-def centerpose_track_loss(out, batch, weights=None):
+def centerpose_track_loss(out, batch, weights=None, kld_b=None):
     """Total loss and the per-term values (floats) for one batch; out: raw network
-    outputs (hm / hm_hp logits), batch: the SequenceDataset tensors."""
+    outputs (hm / hm_hp logits), batch: the SequenceDataset tensors; weights and
+    kld_b ({"hps": b, "scale": b}) override DEFAULT_WEIGHTS and KLD_BETA2."""
     w = dict(DEFAULT_WEIGHTS)
     w.update(weights or {})
+    b = {"hps": KLD_BETA2, "scale": KLD_BETA2}
+    b.update(kld_b or {})
     terms = {
         "hm": focal_loss(out["hm"], batch["hm"]),
         "hm_hp": focal_loss(out["hm_hp"], batch["hm_hp"]),
@@ -69,9 +77,10 @@ def centerpose_track_loss(out, batch, weights=None):
     for name in ("wh", "reg", "hp_offset", "tracking", "tracking_hp"):
         terms[name] = masked_l1(out[name], batch[name], batch[name + "_mask"])
     # The uncertainty heads are clamped for stability; the minimum of KLD+ lies well inside.
-    terms["hps"] = kld_plus(out["hps"], batch["hps"], out["hps_uncertainty"].clamp(-10, 10), batch["hps_mask"])
+    terms["hps"] = kld_plus(out["hps"], batch["hps"], out["hps_uncertainty"].clamp(-10, 10), batch["hps_mask"],
+                            b["hps"])
     terms["scale"] = kld_plus(out["scale"], batch["scale"], out["scale_uncertainty"].clamp(-10, 10),
-                              batch["scale_mask"])
+                              batch["scale_mask"], b["scale"])
     terms["hps_l1"] = masked_l1(out["hps"], batch["hps"], batch["hps_mask"])
     terms["scale_l1"] = masked_l1(out["scale"], batch["scale"], batch["scale_mask"])
     total = sum(w[k] * v for k, v in terms.items())

@@ -41,6 +41,8 @@ def parse_args(argv=None):
     p.add_argument("--clip-grad", type=float, default=100.0)
     p.add_argument("--loss-weight", nargs="*", default=[], metavar="TERM=W",
                    help=f"override loss weights (terms: {', '.join(L.DEFAULT_WEIGHTS)})")
+    p.add_argument("--kld-b", nargs="*", default=[], metavar="TERM=B",
+                   help=f"KLD+ label uncertainty b of hps or scale (default {L.KLD_BETA2})")
     p.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
     p.add_argument("--workers", type=int, default=1, help="data loader processes")
     p.add_argument("--checkpoint-every", type=int, default=100)
@@ -70,22 +72,25 @@ def parse_args(argv=None):
     p.add_argument("--render-jpeg-quality", type=int, default=92, help="0: PNG images (~5x the disk)")
     p.add_argument("--render-processes", type=int, default=2, help="renderer processes in parallel")
     a = p.parse_args(argv)
-    a.loss_weights = parse_loss_weights(p, a.loss_weight)
+    a.loss_weights = parse_term_values(p, "--loss-weight", a.loss_weight, L.DEFAULT_WEIGHTS)
+    a.kld_b = parse_term_values(p, "--kld-b", a.kld_b, ("hps", "scale"))
+    if any(v <= 0 for v in a.kld_b.values()):
+        p.error("--kld-b: b must be positive")
     return a
 
 
-def parse_loss_weights(parser, items):
-    """["scale_l1=4", ...] -> {"scale_l1": 4.0}; unknown terms are an error."""
-    weights = {}
+def parse_term_values(parser, option, items, terms):
+    """["scale_l1=4", ...] -> {"scale_l1": 4.0}; terms outside `terms` are an error."""
+    values = {}
     for item in items:
         name, sep, value = item.partition("=")
-        if not sep or name not in L.DEFAULT_WEIGHTS:
-            parser.error(f"--loss-weight {item}: expected TERM=W with TERM one of {', '.join(L.DEFAULT_WEIGHTS)}")
+        if not sep or name not in terms:
+            parser.error(f"{option} {item}: expected TERM=VALUE with TERM one of {', '.join(terms)}")
         try:
-            weights[name] = float(value)
+            values[name] = float(value)
         except ValueError:
-            parser.error(f"--loss-weight {item}: {value!r} is not a number")
-    return weights
+            parser.error(f"{option} {item}: {value!r} is not a number")
+    return values
 
 
 def find_renderer(explicit=None):
@@ -235,7 +240,7 @@ def train(a):
             for g in opt.param_groups:
                 g["lr"] = learning_rate(a, step)
             outputs = net(batch["image"], batch["pre_img"], batch["pre_hm"], batch["pre_hm_hp"])
-            total, terms = L.centerpose_track_loss(outputs, batch, a.loss_weights)
+            total, terms = L.centerpose_track_loss(outputs, batch, a.loss_weights, a.kld_b)
             opt.zero_grad()
             total.backward()
             grad_norm = torch.nn.utils.clip_grad_norm_(net.parameters(), a.clip_grad)

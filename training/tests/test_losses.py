@@ -92,6 +92,21 @@ class TotalLossTest(unittest.TestCase):
         self.assertAlmostEqual(terms["scale_l1"], scale_l1, places=5)
         total2, _ = L.centerpose_track_loss(out, batch, {"wh": 1.1})
         self.assertAlmostEqual(float(total2) - float(total), terms["wh"], places=4)
+        # A scale b of its own changes the scale's KLD+ term and no other.
+        _, terms_b = L.centerpose_track_loss(out, batch, kld_b={"scale": 0.001})
+        expected_scale = float(L.kld_plus(out["scale"], batch["scale"], out["scale_uncertainty"].clamp(-10, 10),
+                                          batch["scale_mask"], 0.001))
+        self.assertAlmostEqual(terms_b["scale"], expected_scale, places=5)
+        self.assertNotAlmostEqual(terms_b["scale"], terms["scale"], places=3)
+        self.assertEqual({k: v for k, v in terms_b.items() if k != "scale"},
+                         {k: v for k, v in terms.items() if k != "scale"})
+
+    def test_small_b_makes_the_uncertainty_follow_small_errors(self):
+        # Errors of 0.05 and 0.2: with b = 0.1 the optimal variances differ by
+        # under 40 %, with b = 0.001 by more than 10x.
+        ratio = lambda b: math.exp(L.kld_plus_optimal_s(0.2 ** 2, b) - L.kld_plus_optimal_s(0.05 ** 2, b))
+        self.assertLess(ratio(0.1), 1.4)
+        self.assertGreater(ratio(0.001), 10.0)
 
 
 if __name__ == "__main__":

@@ -84,3 +84,7 @@ class LossWeightArgumentTest(unittest.TestCase):
         for bad in ("scale_l2=1", "scale_l1", "scale_l1=x"):
             with self.assertRaises(SystemExit):
                 TR.parse_args(["--loss-weight", bad])
+        self.assertEqual(TR.parse_args(["--kld-b", "scale=0.001"]).kld_b, {"scale": 0.001})
+        for bad in ("hm=0.1", "scale=0", "scale=-1"):
+            with self.assertRaises(SystemExit):
+                TR.parse_args(["--kld-b", bad])
