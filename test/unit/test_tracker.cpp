@@ -491,6 +491,31 @@ TEST(TrackerTest, SolveDetectionRecoversTheDetectionsPose) {
   EXPECT_LT((pose.T_camera_object.translation() - object.pose(50).translation()).norm(), 1e-6);
 }
 
+namespace {
+
+// One box standing still 5 m ahead, and its projected corners.
+SimObject stillObject(const CameraIntrinsics& cam, CornerArray* truth) {
+  int a, b;
+  SimObject object = crossingScene(5, &a, &b)[0];
+  object.pose = [](int) { return uprightPose(Eigen::Vector3d(0.2, 0.1, 5.0), 0.5); };
+  Eigen::Vector2d c;
+  Eigen::Vector4d box;
+  projectBox(cam, object.pose(0), object.dims_rel, truth, &c, &box);
+  return object;
+}
+
+// The detection labelled as the same box turned half a turn about up.
+Detection halfTurned(const Detection& d) {
+  Detection t = d;
+  for (int i = 0; i < kNumCorners; ++i) {
+    t.corner_px[i] = d.corner_px[halfTurnAboutUpCorner(i)];
+    t.tracking_hp_px[i] = d.tracking_hp_px[halfTurnAboutUpCorner(i)];
+  }
+  return t;
+}
+
+}  // namespace
+
 // Every 4th detection names front and back the other way round (the same box
 // in space). With relabelling the track keeps its labels and its corners stay
 // on the box; without it each corner is pulled towards its opposite one.
@@ -498,13 +523,8 @@ TEST(TrackerTest, HalfTurnLabelledDetectionsAreRelabelledBeforeTheUpdate) {
   EXPECT_EQ(halfTurnAboutUpCorner(0), 5);  // corner 1 (---) <-> corner 6 (+-+)
   EXPECT_EQ(halfTurnAboutUpCorner(2), 7);  // corner 3 (-+-) <-> corner 8 (+++)
   const CameraIntrinsics cam = testCamera();
-  int a, b;
-  SimObject object = crossingScene(5, &a, &b)[0];
-  object.pose = [](int) { return uprightPose(Eigen::Vector3d(0.2, 0.1, 5.0), 0.5); };
   CornerArray truth;
-  Eigen::Vector2d c;
-  Eigen::Vector4d box;
-  projectBox(cam, object.pose(0), object.dims_rel, &truth, &c, &box);
+  const SimObject object = stillObject(cam, &truth);
   double rms_by_mode[2];
   for (bool relabel : {false, true}) {
     CoreParams params;
@@ -515,13 +535,7 @@ TEST(TrackerTest, HalfTurnLabelledDetectionsAreRelabelledBeforeTheUpdate) {
     int n = 0;
     for (int f = 1; f <= 60; ++f) {
       Detection d = simulateDetection(cam, object, f, Noise(), true, rng);
-      if (f % 4 == 0) {
-        const Detection straight = d;
-        for (int i = 0; i < kNumCorners; ++i) {
-          d.corner_px[i] = straight.corner_px[halfTurnAboutUpCorner(i)];
-          d.tracking_hp_px[i] = straight.tracking_hp_px[halfTurnAboutUpCorner(i)];
-        }
-      }
+      if (f % 4 == 0) d = halfTurned(d);
       const std::vector<Track>& tracks = tracker.step({d}, cam);
       ASSERT_EQ(tracks.size(), 1u);
       if (f > 10)
@@ -539,21 +553,8 @@ TEST(TrackerTest, HalfTurnLabelledDetectionsAreRelabelledBeforeTheUpdate) {
 // turned for good.
 TEST(TrackerTest, TrackBornHalfTurnedIsTurnedBackWhenDetectionsAgreeAgainstIt) {
   const CameraIntrinsics cam = testCamera();
-  int a, b;
-  SimObject object = crossingScene(5, &a, &b)[0];
-  object.pose = [](int) { return uprightPose(Eigen::Vector3d(0.2, 0.1, 5.0), 0.5); };
   CornerArray truth;
-  Eigen::Vector2d c;
-  Eigen::Vector4d box;
-  projectBox(cam, object.pose(0), object.dims_rel, &truth, &c, &box);
-  auto turned = [](const Detection& d) {
-    Detection t = d;
-    for (int i = 0; i < kNumCorners; ++i) {
-      t.corner_px[i] = d.corner_px[halfTurnAboutUpCorner(i)];
-      t.tracking_hp_px[i] = d.tracking_hp_px[halfTurnAboutUpCorner(i)];
-    }
-    return t;
-  };
+  const SimObject object = stillObject(cam, &truth);
   auto labelledAsTruth = [&](const Track& track) {
     double straight = 0.0, swapped = 0.0;
     for (int i = 0; i < kNumCorners; ++i) {
@@ -571,7 +572,7 @@ TEST(TrackerTest, TrackBornHalfTurnedIsTurnedBackWhenDetectionsAgreeAgainstIt) {
     for (int f = 1; f <= 12; ++f) {
       Detection d = simulateDetection(cam, object, f, Noise(), true, rng);
       // Frames 1 (the birth), 3 and 9 come turned; the others not.
-      if (f == 1 || f == 3 || f == 9) d = turned(d);
+      if (f == 1 || f == 3 || f == 9) d = halfTurned(d);
       const std::vector<Track>& tracks = tracker.step({d}, cam);
       ASSERT_EQ(tracks.size(), 1u);
       if (f == 1) id = tracks[0].id;
