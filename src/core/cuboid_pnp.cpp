@@ -49,7 +49,10 @@ struct Correspondences {
 };
 
 // A candidate solution: valid if finite, centre and used corners in front of
-// the camera; rms over the used corners.
+// the camera, and fitting the corners better than a single point would (rms
+// under half their spread): a box sent towards infinity projects to a point,
+// and collapsed or degenerate corners can pull the solver there.
+constexpr double kMaxRmsOverSpread = 0.5;
 struct Candidate {
   bool valid = false;
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -68,7 +71,12 @@ Candidate evaluate(const Eigen::Isometry3d& T, const Correspondences& c, const C
     sum_sq += (px - Eigen::Vector2d(c.image[k].x, c.image[k].y)).squaredNorm();
   }
   out.rms_px = std::sqrt(sum_sq / c.n);
-  out.valid = std::isfinite(out.rms_px);
+  Eigen::Vector2d mean_px = Eigen::Vector2d::Zero();
+  for (int k = 0; k < c.n; ++k) mean_px += Eigen::Vector2d(c.image[k].x, c.image[k].y) / c.n;
+  double spread_sq = 0.0;
+  for (int k = 0; k < c.n; ++k) spread_sq += (Eigen::Vector2d(c.image[k].x, c.image[k].y) - mean_px).squaredNorm();
+  const double spread_px = std::sqrt(spread_sq / c.n);
+  out.valid = std::isfinite(out.rms_px) && out.rms_px < kMaxRmsOverSpread * spread_px;
   return out;
 }
 

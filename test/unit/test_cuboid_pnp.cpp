@@ -149,6 +149,33 @@ TEST(CuboidPnPTest, NeverReturnsAPoseBehindTheCamera) {
   }
 }
 
+// Corners that no box shape explains (all on one line through a point, or
+// scrambled) must not give a "pose" sent far away, where any box projects to a
+// point: the fit must beat the point, rms under half the corners' spread.
+TEST(CuboidPnPTest, RejectsAPoseThatFitsTheCornersNoBetterThanAPoint) {
+  const CameraIntrinsics cam = testCamera();
+  CornerArray scrambled;
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u(-30.0, 30.0);
+  for (int i = 0; i < kNumCorners; ++i) scrambled[i] = Eigen::Vector2d(320 + u(rng), 240 + u(rng));
+  for (const CuboidPose* guess : {static_cast<const CuboidPose*>(nullptr)}) {
+    const CuboidPose pose = CuboidPnP().solve(scrambled, constantSigma(1.0), allCorners(), kDims, cam, guess);
+    if (pose.valid) {
+      double spread_sq = 0.0;
+      Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+      for (const auto& c : scrambled) mean += c / kNumCorners;
+      for (const auto& c : scrambled) spread_sq += (c - mean).squaredNorm() / kNumCorners;
+      EXPECT_LT(pose.reprojection_error_px, 0.5 * std::sqrt(spread_sq));
+      EXPECT_LT(pose.T_camera_object.translation().norm(), 1e3);
+    }
+  }
+  // The exact corners of the test box still pass, and a far-away solution for
+  // them is never preferred.
+  const CuboidPose exact = CuboidPnP().solve(project(cam, testPose()), constantSigma(1.0), allCorners(), kDims, cam);
+  ASSERT_TRUE(exact.valid);
+  EXPECT_LT((exact.T_camera_object.translation() - testPose().translation()).norm(), 1e-6);
+}
+
 TEST(CuboidPnPTest, RejectsNonFiniteAndTooFewCorners) {
   const CameraIntrinsics cam = testCamera();
   CornerArray corners = project(cam, testPose());
