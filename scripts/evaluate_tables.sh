@@ -84,7 +84,8 @@ else
 fi
 
 # 4. Both tables in one file each (one section per network), CSVs with a
-#    network column (onnx_plane: the model on the ground plane), and plots of frame-by-frame against the full tracker.
+#    network column (onnx_plane: the model on the ground plane), and plots of
+#    frame-by-frame against the full tracker.
 for t in table1 table2; do
   : > "$OUT/$t.md"
   for n in "${networks[@]}"; do

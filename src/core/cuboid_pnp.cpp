@@ -44,6 +44,7 @@ struct Correspondences {
   std::array<cv::Point2d, kNumCorners> image;
   std::array<int, kNumCorners> corner;  // corner index of each correspondence
   int n = 0;
+  double spread_px = 0.0;  // rms distance of the image points from their mean
   cv::Mat objectMat() { return cv::Mat(n, 1, CV_64FC3, object.data()); }
   cv::Mat imageMat() { return cv::Mat(n, 1, CV_64FC2, image.data()); }
 };
@@ -71,12 +72,7 @@ Candidate evaluate(const Eigen::Isometry3d& T, const Correspondences& c, const C
     sum_sq += (px - Eigen::Vector2d(c.image[k].x, c.image[k].y)).squaredNorm();
   }
   out.rms_px = std::sqrt(sum_sq / c.n);
-  Eigen::Vector2d mean_px = Eigen::Vector2d::Zero();
-  for (int k = 0; k < c.n; ++k) mean_px += Eigen::Vector2d(c.image[k].x, c.image[k].y) / c.n;
-  double spread_sq = 0.0;
-  for (int k = 0; k < c.n; ++k) spread_sq += (Eigen::Vector2d(c.image[k].x, c.image[k].y) - mean_px).squaredNorm();
-  const double spread_px = std::sqrt(spread_sq / c.n);
-  out.valid = std::isfinite(out.rms_px) && out.rms_px < kMaxRmsOverSpread * spread_px;
+  out.valid = std::isfinite(out.rms_px) && out.rms_px < kMaxRmsOverSpread * c.spread_px;
   return out;
 }
 
@@ -185,6 +181,11 @@ CuboidPose CuboidPnP::solve(const CornerArray& corner_px, const CornerArray& sig
     sum_var += sigma_px[i].squaredNorm();
   }
   if (c.n < std::max(min_corners_, 4)) return pose;
+  Eigen::Vector2d mean_px = Eigen::Vector2d::Zero();
+  for (int k = 0; k < c.n; ++k) mean_px += Eigen::Vector2d(c.image[k].x, c.image[k].y) / c.n;
+  for (int k = 0; k < c.n; ++k)
+    c.spread_px += (Eigen::Vector2d(c.image[k].x, c.image[k].y) - mean_px).squaredNorm() / c.n;
+  c.spread_px = std::sqrt(c.spread_px);
   // A result this far off is a wrong basin, worth a second start.
   const double retry_rms_px = std::max(2.0, 3.0 * std::sqrt(sum_var / c.n));
 
