@@ -202,29 +202,29 @@ OrientedBox scaledBox(const EvalPrediction& prediction, double scale) {
 }
 }  // namespace
 
-double ObjectronEvaluator::metricScale(const EvalPrediction& prediction, double height_m,
-                                       const Eigen::Vector4d& plane_camera) const {
-  if (params_.metric_scale == MetricScale::kGroundPlane) {
-    const double s = groundPlaneScale(prediction.T_camera_object, prediction.dimensions_rel, plane_camera);
-    if (std::isfinite(s)) return s;  // else the height, below: the box is still scored
-  }
-  return height_m / prediction.dimensions_rel.y();
-}
-
 void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions,
                                   const std::vector<EvalGroundTruth>& truths, const CameraIntrinsics& camera,
                                   const Eigen::Isometry3d& T_world_camera) {
   const int steps = params_.symmetric ? params_.symmetric_steps : 0;
   ++num_frames_;
   num_ground_truths_ += int(truths.size());
-  // The support plane in this camera's frame: n_c = R_wc^T n_w, d_c = n_w . t_wc + d_w.
-  const Eigen::Vector3d n_world = params_.ground_plane_world.head<3>();
-  Eigen::Vector4d plane_camera;
-  plane_camera << T_world_camera.linear().transpose() * n_world,
-      n_world.dot(T_world_camera.translation()) + params_.ground_plane_world.w();
-  const auto metric = [&](const EvalPrediction& pred, double height_m) {
-    return scaledBox(pred, metricScale(pred, height_m, plane_camera));
+  // 0. Each prediction's metric scale factor: the ground plane's, once per
+  //    prediction (NaN when not asked, or when the box is above the horizon),
+  //    else height_m / dimensions_rel.y() with the height of the truth it meets.
+  std::vector<double> plane_scale(predictions.size(), kNaN);
+  if (params_.metric_scale == MetricScale::kGroundPlane) {
+    // The support plane in this camera's frame: n_c = R_wc^T n_w, d_c = n_w . t_wc + d_w.
+    const Eigen::Vector3d n_world = params_.ground_plane_world.head<3>();
+    Eigen::Vector4d plane_camera;
+    plane_camera << T_world_camera.linear().transpose() * n_world,
+        n_world.dot(T_world_camera.translation()) + params_.ground_plane_world.w();
+    for (size_t p = 0; p < predictions.size(); ++p)
+      plane_scale[p] = groundPlaneScale(predictions[p].T_camera_object, predictions[p].dimensions_rel, plane_camera);
+  }
+  const auto scale_of = [&](size_t p, double height_m) {
+    return std::isfinite(plane_scale[p]) ? plane_scale[p] : height_m / predictions[p].dimensions_rel.y();
   };
+  const auto metric = [&](size_t p, double height_m) { return scaledBox(predictions[p], scale_of(p, height_m)); };
 
   // 1. Every prediction against every ground truth, at that truth's scale (or the plane's).
   std::vector<double> scores;
@@ -236,7 +236,7 @@ void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions
     scores.push_back(pred.score);
     for (size_t g = 0; g < truths.size(); ++g) {
       const OrientedBox truth(truths[g].T_camera_object, truths[g].dimensions_m);
-      const OrientedBox box = metric(pred, truths[g].dimensions_m.y());
+      const OrientedBox box = metric(p, truths[g].dimensions_m.y());
       const SymmetricIou result = compareBoxes(box, truth, steps);
       iou[p][g] = result.iou;
       best_pose[p][g] = result.best_pose;
@@ -268,7 +268,7 @@ void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions
       const Viewpoint v_truth = viewpointOf(truth.T_camera_object);
       record.azimuth_error_deg = wrappedAngleErrorDeg(v_pred.azimuth_deg, v_truth.azimuth_deg);
       record.elevation_error_deg = wrappedAngleErrorDeg(v_pred.elevation_deg, v_truth.elevation_deg);
-      const OrientedBox box = metric(pred, truth.dimensions_m.y());
+      const OrientedBox box = metric(p, truth.dimensions_m.y());
       record.rotation_error_deg = cuboidRotationErrorDeg(box.pose.linear(), truth.T_camera_object.linear());
       record.translation_error_rel = (box.pose.translation() - truth.T_camera_object.translation()).norm() /
                                      std::max(truth.T_camera_object.translation().norm(), 1e-9);
@@ -288,7 +288,7 @@ void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions
     if (!(height_m > 0.0) && g >= 0) height_m = truths[g].dimensions_m.y();
     if (!(height_m > 0.0)) height_m = history.height_m;
     if (height_m > 0.0) history.height_m = height_m;
-    const double scale = metricScale(pred, height_m, plane_camera);  // 0 without plane or height
+    const double scale = scale_of(p, height_m);  // 0 without plane or height
     if (scale > 0.0) {
       const OrientedBox box_camera = scaledBox(pred, scale);
       const OrientedBox box_world(T_world_camera * box_camera.pose, box_camera.dimensions);

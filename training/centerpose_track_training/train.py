@@ -41,7 +41,7 @@ def parse_args(argv=None):
     p.add_argument("--clip-grad", type=float, default=100.0)
     p.add_argument("--loss-weight", nargs="*", default=[], metavar="TERM=W",
                    help=f"override loss weights (terms: {', '.join(L.DEFAULT_WEIGHTS)})")
-    p.add_argument("--kld-b", nargs="*", default=[], metavar="TERM=B",
+    p.add_argument("--kld-b", nargs="*", default=[], metavar="TERM=B", dest="kld_b_terms",
                    help=f"KLD+ label uncertainty b of hps or scale (default {L.KLD_BETA2})")
     p.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
     p.add_argument("--workers", type=int, default=1, help="data loader processes")
@@ -73,7 +73,7 @@ def parse_args(argv=None):
     p.add_argument("--render-processes", type=int, default=2, help="renderer processes in parallel")
     a = p.parse_args(argv)
     a.loss_weights = parse_term_values(p, "--loss-weight", a.loss_weight, L.DEFAULT_WEIGHTS)
-    a.kld_b = parse_term_values(p, "--kld-b", a.kld_b, ("hps", "scale"))
+    a.kld_b = parse_term_values(p, "--kld-b", a.kld_b_terms, ("hps", "scale"))
     if any(v <= 0 for v in a.kld_b.values()):
         p.error("--kld-b: b must be positive")
     return a

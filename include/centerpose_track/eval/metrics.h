@@ -241,10 +241,6 @@ class ObjectronEvaluator {
     double height_m = 0.0;        // last height used
   };
 
-  // Metric scale factor of a prediction: the plane's (when asked and defined),
-  // else height_m / dimensions_rel.y().
-  double metricScale(const EvalPrediction& prediction, double height_m, const Eigen::Vector4d& plane_camera) const;
-
   EvaluatorParams params_;
   int sequence_ = 0;
   int frame_ = 0;
