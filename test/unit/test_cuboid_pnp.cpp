@@ -158,16 +158,14 @@ TEST(CuboidPnPTest, RejectsAPoseThatFitsTheCornersNoBetterThanAPoint) {
   std::mt19937 rng(4);
   std::uniform_real_distribution<double> u(-30.0, 30.0);
   for (int i = 0; i < kNumCorners; ++i) scrambled[i] = Eigen::Vector2d(320 + u(rng), 240 + u(rng));
-  for (const CuboidPose* guess : {static_cast<const CuboidPose*>(nullptr)}) {
-    const CuboidPose pose = CuboidPnP().solve(scrambled, constantSigma(1.0), allCorners(), kDims, cam, guess);
-    if (pose.valid) {
-      double spread_sq = 0.0;
-      Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-      for (const auto& c : scrambled) mean += c / kNumCorners;
-      for (const auto& c : scrambled) spread_sq += (c - mean).squaredNorm() / kNumCorners;
-      EXPECT_LT(pose.reprojection_error_px, 0.5 * std::sqrt(spread_sq));
-      EXPECT_LT(pose.T_camera_object.translation().norm(), 1e3);
-    }
+  const CuboidPose pose = CuboidPnP().solve(scrambled, constantSigma(1.0), allCorners(), kDims, cam);
+  if (pose.valid) {
+    double spread_sq = 0.0;
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (const auto& c : scrambled) mean += c / kNumCorners;
+    for (const auto& c : scrambled) spread_sq += (c - mean).squaredNorm() / kNumCorners;
+    EXPECT_LT(pose.reprojection_error_px, 0.5 * std::sqrt(spread_sq));
+    EXPECT_LT(pose.T_camera_object.translation().norm(), 1e3);
   }
   // The exact corners of the test box still pass, and a far-away solution for
   // them is never preferred.
