@@ -146,10 +146,40 @@ def learning_rate(a, step):
     return lr
 
 
+# Per-step fields of a history record besides its loss terms, and their column types.
+_HISTORY_FIELDS = {"step": torch.int64, "total": torch.float32, "grad_norm": torch.float32, "lr": torch.float32,
+                   "time": torch.float64}
+
+
+def pack_history(history):
+    """The per-step records as tensor columns: 80k steps take ~5 MB in a
+    checkpoint instead of ~19 MB of pickled dicts. A term missing at a step (a
+    loss term added on resume) is NaN."""
+    terms = sorted({k for h in history for k in h["terms"]})
+    packed = {k: torch.tensor([h.get(k, float("nan")) for h in history], dtype=t) for k, t in _HISTORY_FIELDS.items()}
+    packed["terms"] = {k: torch.tensor([h["terms"].get(k, float("nan")) for h in history], dtype=torch.float32)
+                       for k in terms}
+    return packed
+
+
+def unpack_history(packed):
+    """pack_history's inverse; a list (checkpoints before the packing) is returned as it is."""
+    if isinstance(packed, list):
+        return packed
+    columns = {k: packed[k].tolist() for k in _HISTORY_FIELDS}
+    terms = {k: v.tolist() for k, v in packed["terms"].items()}
+    history = []
+    for i in range(len(columns["step"])):
+        h = {k: columns[k][i] for k in _HISTORY_FIELDS}
+        h["terms"] = {k: v[i] for k, v in terms.items() if not np.isnan(v[i])}
+        history.append(h)
+    return history
+
+
 def save_checkpoint(path, net, opt, step, a, history):
     tmp = path + ".tmp"
     torch.save(dict(model=net.state_dict(), optimizer=opt.state_dict(), step=step, args=vars(a),
-                    history=history), tmp)
+                    history=pack_history(history)), tmp)
     os.replace(tmp, path)  # atomic: a kill during the save keeps the previous checkpoint
 
 
@@ -214,7 +244,7 @@ def train(a):
         ckpt = torch.load(start_from, map_location="cpu")
         net.load_state_dict(ckpt["model"])
         opt.load_state_dict(ckpt["optimizer"])
-        step, history = ckpt["step"], ckpt["history"]
+        step, history = ckpt["step"], unpack_history(ckpt["history"])
         print(f"resumed from {start_from} at step {step}", flush=True)
     print(f"{len(dataset)} samples in {len(dataset.sequences)} sequences, {M.count_parameters(net) / 1e6:.2f} M "
           f"parameters, input {a.input_size}, batch {a.batch_size}, {a.steps} steps -> {out}", flush=True)

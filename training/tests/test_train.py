@@ -26,7 +26,7 @@ class TrainSmokeTest(unittest.TestCase):
             rc, _ = TR.train(TR.parse_args(args))
             self.assertEqual(rc, 0)
             ckpt = torch.load(os.path.join(d, "run", "last.pt"))
-            losses = np.array([h["total"] for h in ckpt["history"]])
+            losses = np.array([h["total"] for h in TR.unpack_history(ckpt["history"])])
             self.assertEqual(len(losses), 20)
             self.assertLess(losses[-5:].mean(), 0.8 * losses[:5].mean())
             self.assertTrue(os.path.isfile(os.path.join(d, "run", "losses.png")))
@@ -34,7 +34,21 @@ class TrainSmokeTest(unittest.TestCase):
             rc, _ = TR.train(TR.parse_args(args))
             ckpt = torch.load(os.path.join(d, "run", "last.pt"))
             self.assertEqual(ckpt["step"], 23)
-            self.assertEqual(len(ckpt["history"]), 23)
+            history = TR.unpack_history(ckpt["history"])
+            self.assertEqual([h["step"] for h in history], list(range(1, 24)))
+            self.assertEqual(set(history[-1]["terms"]), set(history[0]["terms"]))
+
+    def test_history_packs_into_columns_and_back(self):
+        history = [dict(step=1, total=2.5, terms={"hm": 1.5}, grad_norm=3.0, lr=5e-4, time=1.7e9 + 0.25),
+                   dict(step=2, total=2.0, terms={"hm": 1.0, "scale_l1": 0.5}, grad_norm=2.0, lr=5e-5,
+                        time=1.7e9 + 0.75)]
+        back = TR.unpack_history(TR.pack_history(history))
+        self.assertEqual([h["step"] for h in back], [1, 2])
+        self.assertEqual(back[0]["terms"], {"hm": 1.5})  # a term added later is absent, not NaN
+        self.assertEqual(back[1]["terms"], {"hm": 1.0, "scale_l1": 0.5})
+        self.assertAlmostEqual(back[1]["lr"], 5e-5, places=9)
+        self.assertEqual(back[1]["time"], 1.7e9 + 0.75)  # seconds need float64
+        self.assertIs(TR.unpack_history(history), history)  # older checkpoints hold the list
 
     def test_missing_data_is_rendered_with_the_renderer_cli(self):
         with tempfile.TemporaryDirectory() as d:
