@@ -78,6 +78,7 @@ core:
   confidence_c: 0.15
   pnp_min_confidence: 0.15     # corners below this k are left out of PnP
   output_min_mean_confidence: 0.25  # a track is published only above this mean k
+  confidence_dimension_weight: 1.0  # confidence = score x exp(-w x largest relative std of width, depth); 0: the score
   # PnP (SPEC 3)
   pnp_min_corners: 4           # fewer valid corners: no pose
   pnp_epnp_below: 6            # EPnP start below this many corners

@@ -15,6 +15,10 @@ int32 track_id
 string class_name
 # Detection confidence of the last matched detection, 0..1.
 float32 score
+# Confidence of the 3D box, 0..1: score x exp(-w x s), s the largest relative
+# std of width and depth (dimensions_std / dimensions), w the parameter
+# confidence_dimension_weight (0: equal to score). Sort or threshold by this.
+float32 confidence
 
 uint8 TENTATIVE=0   # born, not yet confirmed by enough detections
 uint8 CONFIRMED=1   # matched in this frame

@@ -181,6 +181,21 @@ bool toPrediction(int track_id, double score, const CuboidPose& pose, const Eige
   return projectCuboid(camera, pose.T_camera_object, dimensions_rel, &prediction->keypoints_px);
 }
 
+// The per-frame CSV's columns of what a method says of its own quality: the
+// detection score, the shape's relative std (as in boxConfidence) and the
+// corners' mean std over the 2D box diagonal.
+void setQuality(double detection_score, const Eigen::Vector3d& dimensions_rel,
+                const Eigen::Vector3d& dimensions_sigma, const CornerArray& corner_sigma_px,
+                const Eigen::Vector4d& box_px, EvalPrediction* p) {
+  p->detection_score = detection_score;
+  p->dimension_sigma_rel = std::max(dimensions_sigma.x() / std::max(std::abs(dimensions_rel.x()), 1e-6),
+                                    dimensions_sigma.z() / std::max(std::abs(dimensions_rel.z()), 1e-6));
+  double sum_px = 0.0;
+  for (const Eigen::Vector2d& s : corner_sigma_px) sum_px += s.norm();
+  const double diagonal_px = std::max(Eigen::Vector2d(box_px[2] - box_px[0], box_px[3] - box_px[1]).norm(), 1.0);
+  p->corner_sigma_rel = sum_px / double(corner_sigma_px.size()) / diagonal_px;
+}
+
 int framesOf(const Sequence& sequence, const EvaluationOptions& options) {
   return options.max_frames >= 0 ? std::min<int>(options.max_frames, sequence.frames.size())
                                  : int(sequence.frames.size());
@@ -305,9 +320,13 @@ std::vector<EvalPrediction> detectionPredictions(const std::vector<Detection>& d
   std::vector<EvalPrediction> out;
   for (const Detection& d : detections) {
     EvalPrediction p;
-    Eigen::Vector3d dimensions_rel;
-    const CuboidPose pose = solveDetection(d, camera, core, &dimensions_rel);
-    if (toPrediction(-1, d.score, pose, dimensions_rel, camera, &p)) out.push_back(p);
+    Eigen::Vector3d dimensions_rel, dimensions_sigma;
+    const CuboidPose pose = solveDetection(d, camera, core, &dimensions_rel, &dimensions_sigma);
+    // Ranked as the tracker ranks its tracks (Track::confidence).
+    const double confidence = boxConfidence(d.score, dimensions_rel, dimensions_sigma, core.confidence_dimension_weight);
+    if (!toPrediction(-1, confidence, pose, dimensions_rel, camera, &p)) continue;
+    setQuality(d.score, dimensions_rel, dimensions_sigma, d.corner_sigma_px, d.box_px, &p);
+    out.push_back(p);
   }
   return out;
 }
@@ -316,7 +335,10 @@ std::vector<EvalPrediction> trackPredictions(const std::vector<Track>& tracks, c
   std::vector<EvalPrediction> out;
   for (const Track& t : tracks) {
     EvalPrediction p;
-    if (t.output && toPrediction(t.id, t.score, t.pose, t.dimensions_rel, camera, &p)) out.push_back(p);
+    if (!t.output || !toPrediction(t.id, t.confidence, t.pose, t.dimensions_rel, camera, &p)) continue;
+    setQuality(t.score, t.dimensions_rel, t.dimensions_sigma, t.corner_sigma_px, t.box_px, &p);
+    p.hits = t.hits;
+    out.push_back(p);
   }
   return out;
 }

@@ -253,6 +253,10 @@ void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions
     record.frame = frame_;
     record.track_id = pred.track_id;
     record.score = pred.score;
+    record.detection_score = pred.detection_score;
+    record.dimension_sigma_rel = pred.dimension_sigma_rel;
+    record.corner_sigma_rel = pred.corner_sigma_rel;
+    record.hits = pred.hits;
     record.corner_error_norm = record.azimuth_error_deg = record.elevation_error_deg = kNaN;
     record.rotation_error_deg = record.translation_error_rel = record.dimension_error_rel = kNaN;
     record.translation_jitter_m = record.rotation_jitter_deg = kNaN;
@@ -368,7 +372,7 @@ Report ObjectronEvaluator::report() const {
 std::string ObjectronEvaluator::csvHeader() {
   return "sequence,method,frame,track_id,gt_id,score,iou,corner_error_norm,azimuth_error_deg,"
          "elevation_error_deg,rotation_error_deg,translation_error_rel,dimension_error_rel,translation_jitter_m,"
-         "rotation_jitter_deg";
+         "rotation_jitter_deg,detection_score,dimension_sigma_rel,corner_sigma_rel,hits";
 }
 
 std::string ObjectronEvaluator::csvRow(const FrameRecord& r, const std::string& sequence_name,
@@ -391,6 +395,10 @@ std::string ObjectronEvaluator::csvRow(const FrameRecord& r, const std::string& 
   value(r.dimension_error_rel);
   value(r.translation_jitter_m);
   value(r.rotation_jitter_deg);
+  value(r.detection_score);
+  value(r.dimension_sigma_rel);
+  value(r.corner_sigma_rel);
+  out << ',' << r.hits;
   return out.str();
 }
 

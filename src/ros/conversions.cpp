@@ -78,6 +78,7 @@ TrackedCuboid toMsg(const Track& track, const std_msgs::Header& header, const st
   m.track_id = track.id;
   m.class_name = class_name;
   m.score = static_cast<float>(track.score);
+  m.confidence = static_cast<float>(track.confidence);
   m.state = track.state == TrackState::kConfirmed  ? TrackedCuboid::CONFIRMED
             : track.state == TrackState::kCoasting ? TrackedCuboid::COASTING
                                                    : TrackedCuboid::TENTATIVE;

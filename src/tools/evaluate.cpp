@@ -51,6 +51,7 @@ void usage() {
          "  --relabel 0|1         relabel detections turned half a turn against their track (default 1)\n"
          "  --half-turn-track-after N  turn the track instead after N such detections in a row (default 3; 0: never)\n"
          "  --refine-dims 0|1     width and depth refined with the pose (default 0)\n"
+         "  --confidence-dims W   AP ranks by score x exp(-W x shape std / value) (default 1; 0: score)\n"
          "  --dimension-filter 0|1  fused dimensions of the track, or the last detection's (default 1)\n"
          "  --vis-thresh F        detection score threshold\n"
          "  --new-thresh F        track birth threshold\n"
@@ -146,6 +147,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--relabel") r.core.relabel_half_turn = std::stoi(value()) != 0;
     else if (a == "--half-turn-track-after") r.core.half_turn_track_after = std::stoi(value());
     else if (a == "--refine-dims") r.core.pnp_refine_dimensions = std::stoi(value()) != 0;
+    else if (a == "--confidence-dims") r.core.confidence_dimension_weight = std::stod(value());
     else if (a == "--dimension-filter") r.core.use_dimension_filter = std::stoi(value()) != 0;
     else if (a == "--vis-thresh") r.core.vis_thresh = std::stod(value());
     else if (a == "--new-thresh") r.core.new_thresh = std::stod(value());

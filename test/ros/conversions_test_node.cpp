@@ -17,6 +17,7 @@ Track makeTrack() {
   Track t;
   t.id = 7;
   t.score = 0.8;
+  t.confidence = 0.7;
   t.state = TrackState::kCoasting;
   t.age = 12;
   t.consecutive_misses = 2;
@@ -61,6 +62,7 @@ TEST(ConversionsTest, UpToScaleTrackFillsEveryField) {
   EXPECT_EQ(m.track_id, 7);
   EXPECT_EQ(m.class_name, "box");
   EXPECT_FLOAT_EQ(m.score, 0.8f);
+  EXPECT_FLOAT_EQ(m.confidence, 0.7f);
   EXPECT_EQ(m.state, TrackedCuboid::COASTING);
   EXPECT_EQ(m.age, 12u);
   EXPECT_EQ(m.consecutive_misses, 2u);

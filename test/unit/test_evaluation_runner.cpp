@@ -270,6 +270,27 @@ TEST(EvaluationRunnerTest, PriorHeatmapsGoOnlyToCenterPoseTrackRows) {
   }
 }
 
+TEST(EvaluationRunnerTest, ApRanksByTheConfidenceInEveryRow) {
+  const std::vector<Sequence> sequences = {orbitSequence("a", 8, 0.2)};
+  for (double weight : {0.0, 1.0, 3.0}) {
+    EvaluationOptions options = noisyOptions();
+    options.core.confidence_dimension_weight = weight;
+    EvaluationResult result;
+    std::string error;
+    ASSERT_TRUE(runEvaluation(sequences, {}, options, tableOneRuns(), {}, &result, &error)) << error;
+    for (const RunResult& r : result.table1) {
+      SCOPED_TRACE(r.run.key + " weight " + std::to_string(weight));
+      ASSERT_FALSE(r.records.empty());
+      for (const FrameRecord& record : r.records) {
+        ASSERT_TRUE(std::isfinite(record.detection_score));
+        ASSERT_GT(record.dimension_sigma_rel, 0.0);
+        EXPECT_NEAR(record.score, record.detection_score * std::exp(-weight * record.dimension_sigma_rel), 1e-9);
+        EXPECT_EQ(record.hits < 0, r.run.mode == TrackingMode::kFrameByFrame);
+      }
+    }
+  }
+}
+
 TEST(EvaluationRunnerTest, WritesMarkdownCsvAndPerFrameFilesWithTheRows) {
   const std::vector<Sequence> sequences = {orbitSequence("seq_one", 8, 0.2), orbitSequence("seq_two", 6, 0.2)};
   EvaluationResult result;

@@ -319,12 +319,19 @@ TEST(ObjectronEvaluatorTest, CsvRowsMatchTheHeader) {
   record.gt_id = -1;
   record.score = 0.25;
   record.corner_error_norm = std::numeric_limits<double>::quiet_NaN();
+  record.detection_score = 0.5;
+  record.dimension_sigma_rel = 0.125;
+  record.corner_sigma_rel = 0.0625;
+  record.hits = 4;
   const std::string header = ObjectronEvaluator::csvHeader();
   const std::string row = ObjectronEvaluator::csvRow(record, "seq_a", "tracked");
   auto count = [](const std::string& s) { return std::count(s.begin(), s.end(), ','); };
   EXPECT_EQ(count(header), count(row));
   EXPECT_EQ(row.rfind("seq_a,tracked,12,3,-1,0.25,", 0), 0u) << row;
   EXPECT_NE(row.find(",nan,"), std::string::npos) << row;
+  const std::string tail = ",0.5,0.125,0.0625,4";  // the quality columns, last
+  EXPECT_EQ(row.substr(row.size() - tail.size()), tail) << row;
+  EXPECT_EQ(header.substr(header.rfind(",detection_score")), ",detection_score,dimension_sigma_rel,corner_sigma_rel,hits");
 }
 
 TEST(CuboidRotationErrorTest, HalfTurnsAreTheSameBoxAndSmallTurnsCount) {

@@ -440,3 +440,42 @@ TEST(TrackerTest, TrackBornHalfTurnedIsTurnedBackWhenDetectionsAgreeAgainstIt) {
     }
   }
 }
+
+TEST(BoxConfidenceTest, DiscountsTheScoreByTheLargestRelativeShapeStd) {
+  const Eigen::Vector3d dims(0.5, 1.0, 2.0);
+  // Width: 0.1 / 0.5 = 0.2 relative, depth 0.1 / 2 = 0.05; the height's std is ignored.
+  const Eigen::Vector3d sigma(0.1, 5.0, 0.1);
+  EXPECT_NEAR(boxConfidence(0.8, dims, sigma, 1.0), 0.8 * std::exp(-0.2), 1e-12);
+  EXPECT_NEAR(boxConfidence(0.8, dims, sigma, 2.5), 0.8 * std::exp(-0.5), 1e-12);
+  EXPECT_DOUBLE_EQ(boxConfidence(0.8, dims, sigma, 0.0), 0.8);
+  EXPECT_EQ(boxConfidence(std::nan(""), dims, sigma, 1.0), 0.0);
+  EXPECT_EQ(boxConfidence(0.8, dims, Eigen::Vector3d(std::nan(""), 0, 0), 1.0), 0.0);
+}
+
+TEST(TrackerTest, ConfidenceFollowsTheFilteredShapeUncertainty) {
+  const CameraIntrinsics cam = testCamera();
+  int a, b;
+  const SimObject object = crossingScene(5, &a, &b)[0];
+  for (double weight : {0.0, 1.0}) {
+    CoreParams params;
+    params.confidence_dimension_weight = weight;
+    Tracker tracker(params);
+    std::mt19937 rng(4);
+    std::vector<double> confidence;
+    for (int f = 1; f <= 20; ++f) {
+      tracker.step({simulateDetection(cam, object, f, Noise(), true, rng)}, cam);
+      ASSERT_EQ(tracker.tracks().size(), 1u);
+      const Track& t = tracker.tracks()[0];
+      EXPECT_NEAR(t.confidence, boxConfidence(t.score, t.dimensions_rel, t.dimensions_sigma, weight), 1e-12);
+      EXPECT_LE(t.confidence, t.score);
+      confidence.push_back(t.confidence);
+    }
+    if (weight == 0.0) {
+      EXPECT_DOUBLE_EQ(confidence.back(), 0.9);  // the detections' score
+    } else {
+      // The dimension filter grows surer with every view: confidence rises to the score.
+      EXPECT_LT(confidence.front(), confidence.back());
+      EXPECT_LT(confidence.back(), 0.9);
+    }
+  }
+}

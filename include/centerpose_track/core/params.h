@@ -49,6 +49,12 @@ struct CoreParams {
   double confidence_c = 0.15;
   double pnp_min_confidence = 0.15;  // corners with k below are left out of PnP
   double output_min_mean_confidence = 0.25;  // tracks output only above this mean k
+  // Track::confidence = score x exp(-w x the largest relative std of width and
+  // depth): the output ranked by how sure its shape is too, since a wrong shape
+  // costs the 3D IoU most (not in the paper). Weight 1 was chosen on 12 tuning
+  // scenes (seeds 800000-800011, step-77732 model): AP@0.5 0.559 -> 0.579
+  // tracked, 0.566 -> 0.592 frame by frame. 0: the detection score alone.
+  double confidence_dimension_weight = 1.0;
 
   // --- PnP (SPEC 3) ---
   int pnp_min_corners = 4;

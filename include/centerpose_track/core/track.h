@@ -2,7 +2,9 @@
 // The filters behind it live inside the Tracker.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -24,12 +26,24 @@ struct CuboidPose {
   int num_corners_used = 0;
 };
 
+// Confidence of a 3D box: the detection score discounted by the relative std
+// of the shape (largest of width and depth; the height is 1 by definition).
+inline double boxConfidence(double score, const Eigen::Vector3d& dimensions_rel,
+                            const Eigen::Vector3d& dimensions_sigma, double weight) {
+  const double rel_w = dimensions_sigma.x() / std::max(std::abs(dimensions_rel.x()), 1e-6);
+  const double rel_d = dimensions_sigma.z() / std::max(std::abs(dimensions_rel.z()), 1e-6);
+  const double rel = std::max(rel_w, rel_d);
+  if (!std::isfinite(score) || !std::isfinite(rel)) return 0.0;
+  return score * std::exp(-weight * rel);
+}
+
 enum class TrackState { kTentative = 0, kConfirmed = 1, kCoasting = 2 };
 
 struct Track {
   int id = -1;
   int class_id = 0;
-  double score = 0.0;  // score of the last matched detection
+  double score = 0.0;       // score of the last matched detection (drawn into the prior)
+  double confidence = 0.0;  // boxConfidence of score and the dimensions: ranks the outputs
   TrackState state = TrackState::kTentative;
   int age = 0;                 // frames since birth
   int hits = 0;                // frames with a matched detection

@@ -4,6 +4,7 @@
 // evaluator that accumulates them frame by frame.
 #pragma once
 
+#include <limits>
 #include <map>
 #include <string>
 #include <utility>
@@ -124,7 +125,7 @@ struct EvalPrediction {
   // Tracker id (>= 0). -1 (frame-by-frame methods): the matched ground truth
   // names the object for the consistency and jitter; unmatched ones have none.
   int track_id = -1;
-  double score = 0.0;
+  double score = 0.0;  // what the AP ranks by (the evaluation runner: Track::confidence)
   Eigen::Isometry3d T_camera_object = Eigen::Isometry3d::Identity();  // relative units (height 1)
   Eigen::Vector3d dimensions_rel{1, 1, 1};
   Keypoints2d keypoints_px{};  // projected keypoints (Objectron order), image pixels
@@ -132,6 +133,14 @@ struct EvalPrediction {
   // truth's height is used for the world-frame scores (consistency, jitter).
   // On the ground plane (MetricScale::kGroundPlane) neither is needed.
   double height_m = 0.0;
+  // What the method says of its own quality (NaN / -1 if unknown), for the
+  // per-frame CSV only: the detection score before any discount, the largest
+  // std over value of width and depth, the mean corner std over the 2D box
+  // diagonal, and the track's matched frames.
+  double detection_score = std::numeric_limits<double>::quiet_NaN();
+  double dimension_sigma_rel = std::numeric_limits<double>::quiet_NaN();
+  double corner_sigma_rel = std::numeric_limits<double>::quiet_NaN();
+  int hits = -1;
 };
 
 struct EvalGroundTruth {
@@ -185,6 +194,10 @@ struct FrameRecord {
   double dimension_error_rel = 0.0;
   double translation_jitter_m = 0.0;  // world-frame change since the track's previous frame
   double rotation_jitter_deg = 0.0;
+  double detection_score = 0.0;  // these four copied from the EvalPrediction
+  double dimension_sigma_rel = 0.0;
+  double corner_sigma_rel = 0.0;
+  int hits = -1;
 };
 
 struct ApCurve {
@@ -231,7 +244,9 @@ class ObjectronEvaluator {
 
   // Per-frame CSV: header line and one row per record (NaN written as "nan").
   // Columns: sequence,method,frame,track_id,gt_id,score,iou,corner_error_norm,
-  // azimuth_error_deg,elevation_error_deg,translation_jitter_m,rotation_jitter_deg
+  // azimuth_error_deg,elevation_error_deg,rotation_error_deg,translation_error_rel,
+  // dimension_error_rel,translation_jitter_m,rotation_jitter_deg,detection_score,
+  // dimension_sigma_rel,corner_sigma_rel,hits
   static std::string csvHeader();
   static std::string csvRow(const FrameRecord& record, const std::string& sequence_name, const std::string& method);
 
