@@ -74,6 +74,7 @@ TrackedCuboid groundTruthCuboid(const Sequence& seq, const FrameObject& fo, cons
   c.track_id = fo.id;
   c.class_name = obj ? obj->category : seq.category;
   c.score = 1.0f;
+  c.confidence = 1.0f;  // ground truth: no doubt about the shape either
   c.state = TrackedCuboid::CONFIRMED;
   c.age = static_cast<uint32_t>(age);
   c.consecutive_misses = 0;
