@@ -182,14 +182,13 @@ bool toPrediction(int track_id, double score, const CuboidPose& pose, const Eige
 }
 
 // The per-frame CSV's columns of what a method says of its own quality: the
-// detection score, the shape's relative std (as in boxConfidence) and the
-// corners' mean std over the 2D box diagonal.
+// detection score, the shape's relative std and the corners' mean std over the
+// 2D box diagonal.
 void setQuality(double detection_score, const Eigen::Vector3d& dimensions_rel,
                 const Eigen::Vector3d& dimensions_sigma, const CornerArray& corner_sigma_px,
                 const Eigen::Vector4d& box_px, EvalPrediction* p) {
   p->detection_score = detection_score;
-  p->dimension_sigma_rel = std::max(dimensions_sigma.x() / std::max(std::abs(dimensions_rel.x()), 1e-6),
-                                    dimensions_sigma.z() / std::max(std::abs(dimensions_rel.z()), 1e-6));
+  p->dimension_sigma_rel = shapeSigmaRel(dimensions_rel, dimensions_sigma);
   double sum_px = 0.0;
   for (const Eigen::Vector2d& s : corner_sigma_px) sum_px += s.norm();
   const double diagonal_px = std::max(Eigen::Vector2d(box_px[2] - box_px[0], box_px[3] - box_px[1]).norm(), 1.0);

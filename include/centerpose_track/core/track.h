@@ -26,13 +26,18 @@ struct CuboidPose {
   int num_corners_used = 0;
 };
 
-// Confidence of a 3D box: the detection score discounted by the relative std
-// of the shape (largest of width and depth; the height is 1 by definition).
+// Relative std of a shape: the largest std / value of width and depth (the
+// height is 1 by definition).
+inline double shapeSigmaRel(const Eigen::Vector3d& dimensions_rel, const Eigen::Vector3d& dimensions_sigma) {
+  return std::max(dimensions_sigma.x() / std::max(std::abs(dimensions_rel.x()), 1e-6),
+                  dimensions_sigma.z() / std::max(std::abs(dimensions_rel.z()), 1e-6));
+}
+
+// Confidence of a 3D box: the detection score discounted by its shape's
+// relative std, score x exp(-weight x shapeSigmaRel); 0 if either is not finite.
 inline double boxConfidence(double score, const Eigen::Vector3d& dimensions_rel,
                             const Eigen::Vector3d& dimensions_sigma, double weight) {
-  const double rel_w = dimensions_sigma.x() / std::max(std::abs(dimensions_rel.x()), 1e-6);
-  const double rel_d = dimensions_sigma.z() / std::max(std::abs(dimensions_rel.z()), 1e-6);
-  const double rel = std::max(rel_w, rel_d);
+  const double rel = shapeSigmaRel(dimensions_rel, dimensions_sigma);
   if (!std::isfinite(score) || !std::isfinite(rel)) return 0.0;
   return score * std::exp(-weight * rel);
 }
