@@ -181,18 +181,18 @@ bool toPrediction(int track_id, double score, const CuboidPose& pose, const Eige
   return projectCuboid(camera, pose.T_camera_object, dimensions_rel, &prediction->keypoints_px);
 }
 
-// The per-frame CSV's columns of what a method says of its own quality: the
-// detection score, the shape's relative std and the corners' mean std over the
-// 2D box diagonal.
-void setQuality(double detection_score, const Eigen::Vector3d& dimensions_rel,
-                const Eigen::Vector3d& dimensions_sigma, const CornerArray& corner_sigma_px,
-                const Eigen::Vector4d& box_px, EvalPrediction* p) {
-  p->detection_score = detection_score;
-  p->dimension_sigma_rel = shapeSigmaRel(dimensions_rel, dimensions_sigma);
+// The per-frame CSV's SelfAssessment (hits: -1, set by the caller for tracks).
+SelfAssessment selfAssessment(double detection_score, const Eigen::Vector3d& dimensions_rel,
+                              const Eigen::Vector3d& dimensions_sigma, const CornerArray& corner_sigma_px,
+                              const Eigen::Vector4d& box_px) {
+  SelfAssessment q;
+  q.detection_score = detection_score;
+  q.dimension_sigma_rel = shapeSigmaRel(dimensions_rel, dimensions_sigma);
   double sum_px = 0.0;
   for (const Eigen::Vector2d& s : corner_sigma_px) sum_px += s.norm();
   const double diagonal_px = std::max(Eigen::Vector2d(box_px[2] - box_px[0], box_px[3] - box_px[1]).norm(), 1.0);
-  p->corner_sigma_rel = sum_px / double(corner_sigma_px.size()) / diagonal_px;
+  q.corner_sigma_rel = sum_px / double(corner_sigma_px.size()) / diagonal_px;
+  return q;
 }
 
 int framesOf(const Sequence& sequence, const EvaluationOptions& options) {
@@ -324,7 +324,7 @@ std::vector<EvalPrediction> detectionPredictions(const std::vector<Detection>& d
     // Ranked as the tracker ranks its tracks (Track::confidence).
     const double confidence = boxConfidence(d.score, dimensions_rel, dimensions_sigma, core.confidence_dimension_weight);
     if (!toPrediction(-1, confidence, pose, dimensions_rel, camera, &p)) continue;
-    setQuality(d.score, dimensions_rel, dimensions_sigma, d.corner_sigma_px, d.box_px, &p);
+    p.quality = selfAssessment(d.score, dimensions_rel, dimensions_sigma, d.corner_sigma_px, d.box_px);
     out.push_back(p);
   }
   return out;
@@ -335,8 +335,8 @@ std::vector<EvalPrediction> trackPredictions(const std::vector<Track>& tracks, c
   for (const Track& t : tracks) {
     EvalPrediction p;
     if (!t.output || !toPrediction(t.id, t.confidence, t.pose, t.dimensions_rel, camera, &p)) continue;
-    setQuality(t.score, t.dimensions_rel, t.dimensions_sigma, t.corner_sigma_px, t.box_px, &p);
-    p.hits = t.hits;
+    p.quality = selfAssessment(t.score, t.dimensions_rel, t.dimensions_sigma, t.corner_sigma_px, t.box_px);
+    p.quality.hits = t.hits;
     out.push_back(p);
   }
   return out;

@@ -253,10 +253,7 @@ void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions
     record.frame = frame_;
     record.track_id = pred.track_id;
     record.score = pred.score;
-    record.detection_score = pred.detection_score;
-    record.dimension_sigma_rel = pred.dimension_sigma_rel;
-    record.corner_sigma_rel = pred.corner_sigma_rel;
-    record.hits = pred.hits;
+    record.quality = pred.quality;
     record.corner_error_norm = record.azimuth_error_deg = record.elevation_error_deg = kNaN;
     record.rotation_error_deg = record.translation_error_rel = record.dimension_error_rel = kNaN;
     record.translation_jitter_m = record.rotation_jitter_deg = kNaN;
@@ -395,10 +392,10 @@ std::string ObjectronEvaluator::csvRow(const FrameRecord& r, const std::string& 
   value(r.dimension_error_rel);
   value(r.translation_jitter_m);
   value(r.rotation_jitter_deg);
-  value(r.detection_score);
-  value(r.dimension_sigma_rel);
-  value(r.corner_sigma_rel);
-  out << ',' << r.hits;
+  value(r.quality.detection_score);
+  value(r.quality.dimension_sigma_rel);
+  value(r.quality.corner_sigma_rel);
+  out << ',' << r.quality.hits;
   return out.str();
 }
 

@@ -282,10 +282,11 @@ TEST(EvaluationRunnerTest, ApRanksByTheConfidenceInEveryRow) {
       SCOPED_TRACE(r.run.key + " weight " + std::to_string(weight));
       ASSERT_FALSE(r.records.empty());
       for (const FrameRecord& record : r.records) {
-        ASSERT_TRUE(std::isfinite(record.detection_score));
-        ASSERT_GT(record.dimension_sigma_rel, 0.0);
-        EXPECT_NEAR(record.score, record.detection_score * std::exp(-weight * record.dimension_sigma_rel), 1e-9);
-        EXPECT_EQ(record.hits < 0, r.run.mode == TrackingMode::kFrameByFrame);
+        const SelfAssessment& q = record.quality;
+        ASSERT_TRUE(std::isfinite(q.detection_score));
+        ASSERT_GT(q.dimension_sigma_rel, 0.0);
+        EXPECT_NEAR(record.score, q.detection_score * std::exp(-weight * q.dimension_sigma_rel), 1e-9);
+        EXPECT_EQ(q.hits < 0, r.run.mode == TrackingMode::kFrameByFrame);
       }
     }
   }

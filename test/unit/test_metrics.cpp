@@ -319,10 +319,10 @@ TEST(ObjectronEvaluatorTest, CsvRowsMatchTheHeader) {
   record.gt_id = -1;
   record.score = 0.25;
   record.corner_error_norm = std::numeric_limits<double>::quiet_NaN();
-  record.detection_score = 0.5;
-  record.dimension_sigma_rel = 0.125;
-  record.corner_sigma_rel = 0.0625;
-  record.hits = 4;
+  record.quality.detection_score = 0.5;
+  record.quality.dimension_sigma_rel = 0.125;
+  record.quality.corner_sigma_rel = 0.0625;
+  record.quality.hits = 4;
   const std::string header = ObjectronEvaluator::csvHeader();
   const std::string row = ObjectronEvaluator::csvRow(record, "seq_a", "tracked");
   auto count = [](const std::string& s) { return std::count(s.begin(), s.end(), ','); };

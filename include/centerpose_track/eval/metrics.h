@@ -121,6 +121,17 @@ double consistencyOfTrack(const std::vector<TimedBox>& boxes, int max_frame_gap 
 // The evaluator
 // ---------------------------------------------------------------------------
 
+// What a method says of its own quality (NaN / -1 if unknown), for the
+// per-frame CSV only: the detection score before any discount, the largest
+// std over value of width and depth, the mean corner std over the 2D box
+// diagonal, and the track's matched frames.
+struct SelfAssessment {
+  double detection_score = std::numeric_limits<double>::quiet_NaN();
+  double dimension_sigma_rel = std::numeric_limits<double>::quiet_NaN();
+  double corner_sigma_rel = std::numeric_limits<double>::quiet_NaN();
+  int hits = -1;
+};
+
 struct EvalPrediction {
   // Tracker id (>= 0). -1 (frame-by-frame methods): the matched ground truth
   // names the object for the consistency and jitter; unmatched ones have none.
@@ -133,14 +144,7 @@ struct EvalPrediction {
   // truth's height is used for the world-frame scores (consistency, jitter).
   // On the ground plane (MetricScale::kGroundPlane) neither is needed.
   double height_m = 0.0;
-  // What the method says of its own quality (NaN / -1 if unknown), for the
-  // per-frame CSV only: the detection score before any discount, the largest
-  // std over value of width and depth, the mean corner std over the 2D box
-  // diagonal, and the track's matched frames.
-  double detection_score = std::numeric_limits<double>::quiet_NaN();
-  double dimension_sigma_rel = std::numeric_limits<double>::quiet_NaN();
-  double corner_sigma_rel = std::numeric_limits<double>::quiet_NaN();
-  int hits = -1;
+  SelfAssessment quality;
 };
 
 struct EvalGroundTruth {
@@ -194,10 +198,7 @@ struct FrameRecord {
   double dimension_error_rel = 0.0;
   double translation_jitter_m = 0.0;  // world-frame change since the track's previous frame
   double rotation_jitter_deg = 0.0;
-  double detection_score = 0.0;  // these four copied from the EvalPrediction
-  double dimension_sigma_rel = 0.0;
-  double corner_sigma_rel = 0.0;
-  int hits = -1;
+  SelfAssessment quality;  // the EvalPrediction's
 };
 
 struct ApCurve {
