@@ -30,6 +30,10 @@ marker_lifetime: 0.5
 # Feed the previous frame's rendered tracks to the network (CenterPoseTrack's
 # prior heatmaps, SPEC 5). false = frame-by-frame network, tracking still on.
 use_prior_heatmaps: true
+# Also run each frame mirrored and average the two passes' heads (test-time
+# flip averaging, not in the paper): better corners and dimensions for twice
+# the network time (models/README.md has the numbers).
+flip_test: off
 
 # --- Category --------------------------------------------------------------
 # Which section of `categories` to use. The launch args `model` and

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "centerpose_track/core/flip_test.h"
 #include "centerpose_track/core/onnx_graph_info.h"
 
 namespace centerpose_track {
@@ -160,6 +161,8 @@ std::unique_ptr<OnnxNetwork> OnnxNetwork::load(const std::string& onnx_path, con
   network->onnx_path_ = onnx_path;
   for (const auto& output : d.outputs) network->output_names_.push_back(output.first);
   network->preprocessor_ = Preprocessor(d);
+  network->flip_test_ = options.flip_test;
+  for (int c = 0; c < 3; ++c) network->image_pad_[c] = float(-d.mean[c] / d.std[c]);
   network->zeros_pre_hm_ = zerosBlob(1, d.input_size);
   network->zeros_pre_hm_hp_ = zerosBlob(8, d.input_size);
 
@@ -233,16 +236,52 @@ Heads OnnxNetwork::forward(const NetworkInputs& inputs, InferenceStats* stats) {
 }
 
 Heads OnnxNetwork::runNet(const NetworkInputs& in, InferenceStats* stats) {
+  checkInputs(in);
+  const bool mirror_only = flip_test_ == FlipTest::kAlternate && passes_ % 2 == 1;
+  ++passes_;
+  if (flip_test_ == FlipTest::kOff || (flip_test_ == FlipTest::kAlternate && !mirror_only))
+    return runNetOnce(in, stats);
+  // The mirrored pass: every input mirrored the same way, the corner priors relabelled.
+  const Clock::time_point start = Clock::now();
+  NetworkInputs mirrored;
+  mirrored.image = mirrorBlob(in.image, image_pad_);
+  if (isTracking()) {
+    mirrored.pre_img = mirrorBlob(in.pre_img.empty() ? in.image : in.pre_img, image_pad_);
+    mirrored.pre_hm = mirrorBlob(in.pre_hm.empty() ? zeros_pre_hm_ : in.pre_hm);
+    mirrored.pre_hm_hp = mirrorBlob(in.pre_hm_hp.empty() ? zeros_pre_hm_hp_ : in.pre_hm_hp, {{0.f, 0.f, 0.f}},
+                                    mirroredCornerChannels());
+  }
+  const double mirror_ms = msSince(start);
+  if (mirror_only) {
+    Heads heads = unmirrorHeads(runNetOnce(mirrored, stats));
+    stats->copy_ms = msSince(start) - stats->forward_ms;  // mirror, copy, map back
+    return heads;
+  }
+  Heads heads = runNetOnce(in, stats);
+  InferenceStats second;
+  const Heads heads_mirrored = runNetOnce(mirrored, &second);
+  const Clock::time_point merge_start = Clock::now();
+  averageWithMirrored(&heads, heads_mirrored);
+  stats->forward_ms += second.forward_ms;
+  stats->copy_ms += second.copy_ms + mirror_ms + msSince(merge_start);
+  stats->nonfinite_count += second.nonfinite_count;
+  return heads;
+}
+
+void OnnxNetwork::checkInputs(const NetworkInputs& in) const {
   const int s = description_.input_size;
   checkBlob(in.image, 3, s, input::kImage);
+  if (isTracking()) {
+    checkBlob(in.pre_img.empty() ? in.image : in.pre_img, 3, s, input::kPreImg);
+    checkBlob(in.pre_hm.empty() ? zeros_pre_hm_ : in.pre_hm, 1, s, input::kPreHm);
+    checkBlob(in.pre_hm_hp.empty() ? zeros_pre_hm_hp_ : in.pre_hm_hp, 8, s, input::kPreHmHp);
+  }
+}
+
+Heads OnnxNetwork::runNetOnce(const NetworkInputs& in, InferenceStats* stats) {
   const cv::Mat& pre_img = in.pre_img.empty() ? in.image : in.pre_img;
   const cv::Mat& pre_hm = in.pre_hm.empty() ? zeros_pre_hm_ : in.pre_hm;
   const cv::Mat& pre_hm_hp = in.pre_hm_hp.empty() ? zeros_pre_hm_hp_ : in.pre_hm_hp;
-  if (isTracking()) {
-    checkBlob(pre_img, 3, s, input::kPreImg);
-    checkBlob(pre_hm, 1, s, input::kPreHm);
-    checkBlob(pre_hm_hp, 8, s, input::kPreHmHp);
-  }
 
   Clock::time_point start = Clock::now();
   std::vector<cv::Mat> outs;

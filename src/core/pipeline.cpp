@@ -38,7 +38,9 @@ std::unique_ptr<Pipeline> Pipeline::create(const PipelineConfig& config, std::st
                                       ? OnnxNetwork::descriptionPathFor(config.model_path)
                                       : config.description_path;
   std::string why;
-  std::unique_ptr<OnnxNetwork> network = OnnxNetwork::load(config.model_path, description, &why);
+  OnnxNetworkOptions options;  // threads: the caller's cv::setNumThreads
+  options.flip_test = config.flip_test;
+  std::unique_ptr<OnnxNetwork> network = OnnxNetwork::load(config.model_path, description, &why, options);
   if (!network) {
     if (error) *error = why;
     return nullptr;

@@ -229,6 +229,7 @@ std::unique_ptr<EvalNetwork> makeEvalNetwork(const EvaluationOptions& options, s
                                       : options.description_path;
   OnnxNetworkOptions onnx_options;
   onnx_options.num_threads = options.num_threads;
+  onnx_options.flip_test = options.flip_test;
   std::unique_ptr<OnnxNetwork> network = OnnxNetwork::load(options.model_path, description, error, onnx_options);
   if (!network) return nullptr;
   return std::make_unique<OnnxEvalNetwork>(std::move(network), options);

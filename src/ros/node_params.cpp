@@ -65,6 +65,10 @@ bool loadNodeParams(const ros::NodeHandle& pnh, NodeParams* p, std::string* erro
   read(pnh, "marker_lifetime", &p->marker_lifetime_s);
   read(pnh, "reset_on_time_jump", &p->reset_on_time_jump);
   read(pnh, "use_prior_heatmaps", &p->pipeline.use_prior_heatmaps);
+  std::string flip_test = flipTestName(p->pipeline.flip_test);
+  read(pnh, "flip_test", &flip_test);
+  if (!parseFlipTest(flip_test, &p->pipeline.flip_test))
+    return fail(error, "flip_test must be off, average or alternate, not '" + flip_test + "'");
   readCoreParams(ros::NodeHandle(pnh, "core"), &p->pipeline.core);
 
   // The category section: its values override the global ones above.

@@ -17,6 +17,12 @@ using namespace centerpose_track;
 
 namespace {
 
+FlipTest flipTestArg(const std::string& value) {
+  FlipTest mode;
+  if (!parseFlipTest(value, &mode)) throw std::runtime_error("--flip-test: off, average or alternate, not " + value);
+  return mode;
+}
+
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
@@ -24,6 +30,7 @@ void usage() {
   std::cerr << "usage: benchmark_pipeline --sequence DIR (--model X.onnx [--description X.yaml] | --network simulated)\n"
                "  --runs N           passes over the sequence (default 5)\n"
                "  --threads T        OpenCV threads (default 1)\n"
+               "  --flip-test MODE   ONNX: off, average or alternate (default off)\n"
                "  --max-frames F     frames per pass (default all)\n"
                "  --warmup F         untimed frames before the first pass (default 3)\n"
                "  --mode M           full (prior heatmaps + tracker, default) or frame_by_frame\n"
@@ -73,6 +80,7 @@ int main(int argc, char** argv) {
       else if (a == "--network") options.network = value();
       else if (a == "--runs") runs = std::max(1, std::stoi(value()));
       else if (a == "--threads") options.num_threads = std::stoi(value());
+      else if (a == "--flip-test") options.flip_test = flipTestArg(value());
       else if (a == "--max-frames") options.max_frames = std::stoi(value());
       else if (a == "--warmup") warmup = std::max(0, std::stoi(value()));
       else if (a == "--mode") mode = value();

@@ -19,6 +19,12 @@ using namespace centerpose_track;
 
 namespace {
 
+FlipTest flipTestArg(const std::string& value) {
+  FlipTest mode;
+  if (!parseFlipTest(value, &mode)) throw std::runtime_error("--flip-test: off, average or alternate, not " + value);
+  return mode;
+}
+
 void usage() {
   std::cerr
       << "usage: evaluate --sequences DIR [options]\n"
@@ -28,6 +34,8 @@ void usage() {
          "  --model FILE          ONNX model (implies --network onnx)\n"
          "  --description FILE    its description (default: beside the model, .yaml)\n"
          "  --threads N           OpenCV threads for the ONNX network (default: OpenCV's)\n"
+         "  --flip-test MODE      off, average (both passes, heads averaged) or alternate\n"
+         "                        (every other frame mirrored; default off)\n"
          "  --tables LIST         1, 2 or 1,2 (default 1,2)\n"
          "  --rows LIST           only these row keys (frame_by_frame, filtering, prior_no_filter,\n"
          "                        full, init_gt, init_noisy_gt, init_detection, init_none)\n"
@@ -119,6 +127,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--model") r.model_path = value(), r.network = "onnx";
     else if (a == "--description") r.description_path = value();
     else if (a == "--threads") r.num_threads = std::stoi(value());
+    else if (a == "--flip-test") r.flip_test = flipTestArg(value());
     else if (a == "--tables") o->tables = splitList(value());
     else if (a == "--rows") o->rows = splitList(value());
     else if (a == "--out-dir") o->out_dir = value();

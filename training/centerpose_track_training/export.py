@@ -51,7 +51,7 @@ def strip_identity(onnx_path):
 
 def export_onnx(net, onnx_path, input_size, opset=DEFAULT_OPSET):
     """Writes the graph with inputs model.INPUT_NAMES and outputs named after the heads."""
-    wrapper = M.ExportWrapper(net).eval()
+    wrapper = M.ExportWrapper(net, fuse_heads=True).eval()
     inputs = M.example_inputs(input_size)
     os.makedirs(os.path.dirname(os.path.abspath(onnx_path)), exist_ok=True)
     with torch.no_grad():
@@ -75,7 +75,8 @@ def cv2_forward(onnx_path, inputs, output_names, threads=2):
 
 
 def parity_check(net, onnx_path, input_size, seed=0, threads=2):
-    """Max abs difference of every head between torch and cv2.dnn on one random input."""
+    """Max abs difference of every head between torch (the unfused heads, as
+    trained) and cv2.dnn on one random input."""
     wrapper = M.ExportWrapper(net).eval()
     g = torch.Generator().manual_seed(seed)
     inputs = M.example_inputs(input_size, generator=g)

@@ -100,6 +100,11 @@ class CenterPoseTrackNet(nn.Module):
             for name, c in heads.items()})
 
     def forward(self, image, pre_img, pre_hm, pre_hm_hp):
+        y = self.features(image, pre_img, pre_hm, pre_hm_hp)
+        return {name: head(y) for name, head in self.heads.items()}
+
+    def features(self, image, pre_img, pre_hm, pre_hm_hp):
+        """The decoder's stride-4 feature map that every head reads."""
         x = (self.stems["image"](image) + self.stems["pre_img"](pre_img)
              + self.stems["pre_hm"](pre_hm) + self.stems["pre_hm_hp"](pre_hm_hp))
         skips = []
@@ -110,21 +115,56 @@ class CenterPoseTrackNet(nn.Module):
         for i in (2, 1, 0):  # strides 16, 8, 4
             y = F.interpolate(y, scale_factor=2.0, mode="nearest")
             y = self.smooth[i](y + self.laterals[i](skips[i]))
-        return {name: head(y) for name, head in self.heads.items()}
+        return y
 
 
 class ExportWrapper(nn.Module):
     """The exported graph: sigmoid on hm / hm_hp (the C++ Heads convention), the
-    outputs as a tuple in HEADS order."""
+    outputs as a tuple in HEADS order.
 
-    def __init__(self, net):
+    fuse_heads: the heads' 3x3 convs become one conv with their filters stacked,
+    and their 1x1 convs one grouped 1x1 conv (one group per head, its outputs
+    padded to the widest head), split by head. The same function (the parity check compares it with the unfused
+    net), but one large convolution instead of eleven small ones: about half
+    the network's time was spent in the eleven head convs in OpenCV DNN.
+    Built from the weights at construction: make the wrapper after loading."""
+
+    def __init__(self, net, fuse_heads=False):
         super().__init__()
         self.net = net
         self.names = list(net.head_channels.keys())
+        self.fused = None
+        if fuse_heads:
+            self.fused, self.group_width = _fused_heads([net.heads[n] for n in self.names])
 
     def forward(self, image, pre_img, pre_hm, pre_hm_hp):
-        out = self.net(image, pre_img, pre_hm, pre_hm_hp)
+        if self.fused is None:
+            out = self.net(image, pre_img, pre_hm, pre_hm_hp)
+        else:
+            z = self.fused(self.net.features(image, pre_img, pre_hm, pre_hm_hp))
+            groups = torch.split(z, self.group_width, dim=1)
+            out = {n: g[:, :self.net.head_channels[n]] for n, g in zip(self.names, groups)}
         return tuple(torch.sigmoid(out[n]) if n in HEATMAP_HEADS else out[n] for n in self.names)
+
+
+def _fused_heads(heads):
+    """3x3 conv (every head's filters stacked) + ReLU + grouped 1x1 conv; returns
+    it and the output channels per group (head k's outputs lead group k)."""
+    cin, mid = heads[0].conv.in_channels, heads[0].conv.out_channels
+    width = max(h.out.out_channels for h in heads)
+    n = len(heads)
+    conv = nn.Conv2d(cin, n * mid, 3, 1, 1)
+    out = nn.Conv2d(n * mid, n * width, 1, groups=n)
+    with torch.no_grad():
+        conv.weight.copy_(torch.cat([h.conv.weight for h in heads]))
+        conv.bias.copy_(torch.cat([h.conv.bias for h in heads]))
+        out.weight.zero_()
+        out.bias.zero_()
+        for k, h in enumerate(heads):
+            c = h.out.out_channels
+            out.weight[k * width:k * width + c] = h.out.weight
+            out.bias[k * width:k * width + c] = h.out.bias
+    return nn.Sequential(conv, nn.ReLU(), out).eval(), width
 
 
 def count_parameters(model):

@@ -48,6 +48,23 @@ class ExportTest(unittest.TestCase):
         self.assertEqual(set(self.diffs), set(M.HEADS))
         self.assertLessEqual(max(self.diffs.values()), 1e-4)
 
+    def test_fused_heads_compute_the_same_function(self):
+        # The export fuses the eleven heads into one 3x3 conv and one grouped 1x1
+        # conv; torch, fused against unfused, on a random input.
+        g = torch.Generator().manual_seed(3)
+        inputs = M.example_inputs(64, generator=g)
+        with torch.no_grad():
+            plain = M.ExportWrapper(self.net).eval()(*inputs)
+            fused = M.ExportWrapper(self.net, fuse_heads=True).eval()(*inputs)
+        self.assertEqual(len(plain), len(M.HEADS))
+        for name, a, b in zip(M.HEADS, plain, fused):
+            self.assertEqual(a.shape, b.shape, name)
+            self.assertLess(float((a - b).abs().max()), 1e-5, name)
+        # ... and the exported graph is the fused one: a single 3x3 conv reads the features.
+        convs = [n for n in onnx.load(self.onnx_path).graph.node if n.op_type == "Conv"]
+        groups = [next((a.i for a in n.attribute if a.name == "group"), 1) for n in convs]
+        self.assertIn(len(M.HEADS), groups)
+
     def test_graph_names_and_ops(self):
         g = onnx.load(self.onnx_path).graph
         self.assertEqual([i.name for i in g.input], list(M.INPUT_NAMES))

@@ -28,6 +28,11 @@ constexpr std::array<std::array<int, 3>, kNumKeypoints> kKeypointSigns = {{
 // labels (front <-> back) differ.
 constexpr int halfTurnAboutUpCorner(int i) { return i ^ 0b101; }
 
+// Corner index (0-based) that takes corner i's place in the mirror image
+// (x -> -x): the x bit of i flips. The training's flip augmentation and the
+// flip test (flip_test.h) relabel the corners with it.
+constexpr int mirrorXCorner(int i) { return i ^ 0b100; }
+
 // The 12 edges as keypoint index pairs: 4 along x, 4 along y, 4 along z.
 constexpr std::array<std::pair<int, int>, 12> kCuboidEdges = {{
     {1, 5}, {2, 6}, {3, 7}, {4, 8},  // x

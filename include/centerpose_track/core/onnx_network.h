@@ -4,6 +4,7 @@
 // into Heads.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -11,6 +12,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/dnn.hpp>
 
+#include "centerpose_track/core/flip_test.h"
 #include "centerpose_track/core/heads.h"
 #include "centerpose_track/core/letterbox.h"
 #include "centerpose_track/core/model_description.h"
@@ -23,11 +25,13 @@ struct OnnxNetworkOptions {
   // cv::setNumThreads at load (it is process-wide: it also sets the threads of
   // every other OpenCV call). <= 0 leaves OpenCV's current setting.
   int num_threads = 0;
+  // Test-time flip (flip_test.h; not in the paper).
+  FlipTest flip_test = FlipTest::kOff;
 };
 
 struct InferenceStats {
   double preprocess_ms = 0.0;  // letterbox + normalise
-  double forward_ms = 0.0;     // cv::dnn forward
+  double forward_ms = 0.0;     // cv::dnn forward (both passes with the flip test)
   double copy_ms = 0.0;        // outputs -> Heads (+ sigmoid, NaN scrub)
   int nonfinite_count = 0;     // NaN / Inf values replaced in the outputs
 };
@@ -70,11 +74,15 @@ class OnnxNetwork {
   // The network on ready blobs (no preprocessing, no pre_img bookkeeping).
   Heads forward(const NetworkInputs& inputs, InferenceStats* stats = nullptr);
   // Forgets the previous frame (a new sequence starts).
-  void reset() { has_previous_ = false; }
+  void reset() {
+    has_previous_ = false;
+    passes_ = 0;
+  }
 
   const InferenceStats& lastStats() const { return last_stats_; }
   const ModelDescription& description() const { return description_; }
   bool isTracking() const { return description_.isTracking(); }
+  FlipTest flipTest() const { return flip_test_; }
   int inputSize() const { return description_.input_size; }
   // The letterbox infer() applies to a frame of this size (decoder, renderer).
   Letterbox letterboxFor(int image_width, int image_height) const {
@@ -85,8 +93,12 @@ class OnnxNetwork {
 
  private:
   OnnxNetwork() = default;
-  // Runs the net; on failure throws std::runtime_error with the model's name.
+  // Runs the net (mirrored, or twice, as the flip test says); on failure throws
+  // std::runtime_error with the model's name.
   Heads runNet(const NetworkInputs& inputs, InferenceStats* stats);
+  Heads runNetOnce(const NetworkInputs& inputs, InferenceStats* stats);
+  // Throws std::invalid_argument naming the input whose blob has the wrong shape.
+  void checkInputs(const NetworkInputs& inputs) const;
 
   ModelDescription description_;
   std::string onnx_path_;
@@ -96,6 +108,9 @@ class OnnxNetwork {
   cv::Mat current_blob_, previous_blob_;
   cv::Mat zeros_pre_hm_, zeros_pre_hm_hp_;
   bool has_previous_ = false;
+  FlipTest flip_test_ = FlipTest::kOff;
+  long passes_ = 0;  // runNet calls since reset() (kAlternate mirrors the odd ones)
+  std::array<float, 3> image_pad_{{0.f, 0.f, 0.f}};  // a black pixel, normalised
   InferenceStats last_stats_;
 };
 

@@ -12,6 +12,7 @@
 
 #include "centerpose_track/core/camera.h"
 #include "centerpose_track/core/detection.h"
+#include "centerpose_track/core/flip_test.h"
 #include "centerpose_track/core/params.h"
 #include "centerpose_track/core/track.h"
 
@@ -24,6 +25,8 @@ struct PipelineConfig {
   // Feed the rendered prior heatmaps of the current tracks to the network
   // (CenterPoseTrack). false = frame-by-frame network, tracking still on.
   bool use_prior_heatmaps = true;
+  // Test-time flip (flip_test.h, OnnxNetworkOptions; not in the paper).
+  FlipTest flip_test = FlipTest::kOff;
 };
 
 // Wall-clock milliseconds of each stage of one process() call.

@@ -1,0 +1,50 @@
+// Test-time flip averaging (CenterNet's "flip test"; not in the CenterPoseTrack
+// paper): the network also runs on the mirror image of its inputs and the two
+// sets of heads are averaged, which lowers the variance of every head at twice
+// the network time. The training mirrors its samples the same way (x -> -x, the
+// corners relabelled by mirrorXCorner), so the mirrored pass is in distribution.
+//
+// The mirror is x' = S - x in input pixels (a flip plus a one-pixel shift), so
+// that at stride 4 head cell j maps exactly onto cell W - 1 - j: no resampling,
+// and a sub-cell offset o becomes 1 - o.
+#pragma once
+
+#include <array>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "centerpose_track/core/heads.h"
+
+namespace centerpose_track {
+
+// 1 x C x S x S blob mirrored as x' = S - x; column 0 (x = S, outside the
+// input) is filled with pad_value[c] per channel (or 0 beyond 3 channels).
+// channel_source[c] (optional, C entries) names the input channel that output
+// channel c is read from (the corner heatmaps are relabelled).
+cv::Mat mirrorBlob(const cv::Mat& blob, const std::array<float, 3>& pad_value = {{0.f, 0.f, 0.f}},
+                   const int* channel_source = nullptr);
+
+// Corner channel order for pre_hm_hp / hm_hp under the mirror (8 entries).
+const int* mirroredCornerChannels();
+
+enum class FlipTest {
+  kOff,        // one pass per frame
+  kAverage,    // both passes every frame, the heads averaged (twice the time)
+  kAlternate,  // one pass per frame, every other frame the mirrored one: the
+               // tracker's filters average the two over time at no extra cost
+};
+// "off", "average", "alternate"; false for another name.
+bool parseFlipTest(const std::string& name, FlipTest* mode);
+const char* flipTestName(FlipTest mode);
+
+// heads <- w heads + (1 - w) (the mirrored pass's heads mapped back), head by
+// head (hm, hm_hp, wh, reg, hps, hp_offset, scale, tracking, tracking_hp and
+// the uncertainty heads); a head only one of them has is left as it is. Throws
+// std::invalid_argument when the two have different head sizes.
+void blendMirrored(Heads* heads, const Heads& mirrored, float self_weight);
+void averageWithMirrored(Heads* heads, const Heads& mirrored);  // w = 1/2
+// The mirrored pass's heads mapped back alone (the heads kRules knows).
+Heads unmirrorHeads(const Heads& mirrored);
+
+}  // namespace centerpose_track

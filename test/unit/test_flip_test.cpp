@@ -1,0 +1,233 @@
+// Test-time flip averaging (flip_test.h): the mirror of blobs, the mapping of
+// every head back from the mirrored pass, and the network's flip test.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "centerpose_track/core/cuboid.h"
+#include "centerpose_track/core/flip_test.h"
+#include "centerpose_track/core/head_encoder.h"
+#include "centerpose_track/core/onnx_network.h"
+
+using namespace centerpose_track;
+
+namespace {
+
+const std::string kData = std::string(CPT_SOURCE_DIR) + "/test/data/";
+
+cv::Mat randomBlob(int channels, int size, int seed, float lo, float hi, float column0) {
+  const int shape[] = {1, channels, size, size};
+  cv::Mat blob(4, shape, CV_32F);
+  cv::RNG rng(seed);
+  rng.fill(blob, cv::RNG::UNIFORM, lo, hi);
+  // Column 0 is what the mirror fills in: with the pad there the mirror is an involution.
+  for (int c = 0; c < channels; ++c)
+    for (int y = 0; y < size; ++y) blob.ptr<float>(0, c, y)[0] = column0;
+  return blob;
+}
+
+// A perspective-looking cuboid: front face on the box, back face smaller and shifted.
+EncoderObject object(int id, double x0, double y0, double x1, double y1, double back_dx) {
+  EncoderObject o;
+  o.id = id;
+  o.dimensions_m = Eigen::Vector3d(0.4, 0.7, 0.25);
+  const Eigen::Vector2d c(0.5 * (x0 + x1), 0.5 * (y0 + y1));
+  for (int i = 1; i <= kNumKeypoints - 1; ++i) {
+    const auto& s = kKeypointSigns[i];
+    Eigen::Vector2d p(s[0] < 0 ? x0 : x1, s[1] < 0 ? y1 : y0);
+    if (s[2] < 0) p = c + 0.7 * (p - c) + Eigen::Vector2d(back_dx, -3.1);
+    o.keypoints_px[i] = p;
+  }
+  o.keypoints_px[0] = c;
+  return o;
+}
+
+// The same object in the mirror image x' = S - x, its corners relabelled.
+EncoderObject mirrored(const EncoderObject& o, int size) {
+  EncoderObject m = o;
+  for (int k = 0; k < kNumKeypoints; ++k) {
+    const int src = k == 0 ? 0 : mirrorXCorner(k - 1) + 1;
+    m.keypoints_px[k] = Eigen::Vector2d(size - o.keypoints_px[src].x(), o.keypoints_px[src].y());
+  }
+  return m;
+}
+
+// Random network inputs whose column 0 holds the pad (so that mirroring twice
+// gives them back exactly), and their mirror.
+void inputsAndMirror(const ModelDescription& d, NetworkInputs* in, NetworkInputs* in_m) {
+  const int s = d.input_size;
+  std::array<float, 3> pad;
+  for (int c = 0; c < 3; ++c) pad[c] = float(-d.mean[c] / d.std[c]);
+  in->image = randomBlob(3, s, 3, -2.f, 2.f, 0.f);
+  in->pre_img = randomBlob(3, s, 4, -2.f, 2.f, 0.f);
+  for (cv::Mat* blob : {&in->image, &in->pre_img})
+    for (int c = 0; c < 3; ++c)
+      for (int y = 0; y < s; ++y) blob->ptr<float>(0, c, y)[0] = pad[c];
+  in->pre_hm = randomBlob(1, s, 5, 0.f, 1.f, 0.f);
+  in->pre_hm_hp = randomBlob(8, s, 6, 0.f, 1.f, 0.f);
+  in_m->image = mirrorBlob(in->image, pad);
+  in_m->pre_img = mirrorBlob(in->pre_img, pad);
+  in_m->pre_hm = mirrorBlob(in->pre_hm);
+  in_m->pre_hm_hp = mirrorBlob(in->pre_hm_hp, {{0.f, 0.f, 0.f}}, mirroredCornerChannels());
+}
+
+double maxDifference(const Heads& a, const Heads& b) {
+  double worst = 0.0;
+  for (const auto& [name, t] : a.tensors) {
+    if (!b.has(name) || b.get(name).data.size() != t.data.size()) return INFINITY;
+    for (size_t i = 0; i < t.data.size(); ++i) worst = std::max(worst, double(std::abs(t.data[i] - b.get(name).data[i])));
+  }
+  return worst;
+}
+
+}  // namespace
+
+TEST(FlipTestTest, ModeNamesRoundTrip) {
+  for (FlipTest m : {FlipTest::kOff, FlipTest::kAverage, FlipTest::kAlternate}) {
+    FlipTest parsed = FlipTest::kOff;
+    ASSERT_TRUE(parseFlipTest(flipTestName(m), &parsed));
+    EXPECT_EQ(parsed, m);
+  }
+  FlipTest mode = FlipTest::kAverage;
+  EXPECT_FALSE(parseFlipTest("true", &mode));
+  EXPECT_EQ(mode, FlipTest::kAverage);
+}
+
+TEST(FlipTestTest, MirrorXCornerNegatesXOnly) {
+  for (int i = 0; i < kNumCorners; ++i) {
+    const auto& a = kKeypointSigns[i + 1];
+    const auto& b = kKeypointSigns[mirrorXCorner(i) + 1];
+    EXPECT_EQ(b[0], -a[0]);
+    EXPECT_EQ(b[1], a[1]);
+    EXPECT_EQ(b[2], a[2]);
+    EXPECT_EQ(mirrorXCorner(mirrorXCorner(i)), i);
+    EXPECT_EQ(mirroredCornerChannels()[i], mirrorXCorner(i));
+  }
+}
+
+TEST(FlipTestTest, MirrorBlobIsSMinusXWithThePadInColumnZero) {
+  const int S = 8;
+  const cv::Mat blob = randomBlob(3, S, 1, 0.f, 1.f, 0.5f);
+  const cv::Mat m = mirrorBlob(blob, {{-1.f, -2.f, -3.f}});
+  for (int c = 0; c < 3; ++c) {
+    for (int y = 0; y < S; ++y) {
+      EXPECT_EQ(m.ptr<float>(0, c, y)[0], -1.f - c);
+      for (int x = 1; x < S; ++x) EXPECT_EQ(m.ptr<float>(0, c, y)[x], blob.ptr<float>(0, c, y)[S - x]);
+    }
+  }
+  // Corner channels are relabelled: output channel c reads input channel mirrorXCorner(c).
+  const cv::Mat hp = randomBlob(8, S, 2, 0.f, 1.f, 0.f);
+  const cv::Mat mh = mirrorBlob(hp, {{0.f, 0.f, 0.f}}, mirroredCornerChannels());
+  for (int c = 0; c < 8; ++c) EXPECT_EQ(mh.ptr<float>(0, c, 3)[2], hp.ptr<float>(0, mirrorXCorner(c), 3)[S - 2]);
+  EXPECT_THROW(mirrorBlob(cv::Mat(4, 4, CV_32F)), std::invalid_argument);
+}
+
+// The targets of the mirror image, mapped back, are the targets of the image:
+// the alignment (cell j <-> W - 1 - j), the sub-cell rule (o -> 1 - o), the sign
+// of x differences and the corner relabelling all have to be right for that.
+TEST(FlipTestTest, TheMirrorImagesTargetsMapBackOntoTheImagesTargets) {
+  const int S = 256;
+  const Letterbox letterbox(S, S, S);
+  const std::vector<EncoderObject> now = {object(1, 40.3, 60.7, 121.9, 150.2, 9.4),
+                                          object(2, 150.6, 30.1, 221.3, 101.8, -6.2)};
+  std::vector<EncoderObject> before = now;
+  for (auto& o : before)
+    for (auto& p : o.keypoints_px) p += Eigen::Vector2d(-5.3, 2.2);
+  std::vector<EncoderObject> now_m, before_m;
+  for (const auto& o : now) now_m.push_back(mirrored(o, S));
+  for (const auto& o : before) before_m.push_back(mirrored(o, S));
+
+  const HeadEncoder encoder;
+  const Heads original = encoder.encode(now, letterbox, &before);
+  Heads averaged = original;
+  averageWithMirrored(&averaged, encoder.encode(now_m, letterbox, &before_m));
+
+  const std::vector<std::pair<std::string, std::string>> masked = {
+      {head::kWh, "wh_mask"},         {head::kReg, "reg_mask"},           {head::kHps, "hps_mask"},
+      {head::kHpsUncertainty, "hps_mask"}, {head::kScale, "scale_mask"}, {head::kScaleUncertainty, "scale_mask"},
+      {head::kHpOffset, "hp_offset_mask"}, {head::kTracking, "tracking_mask"},
+      {head::kTrackingHp, "tracking_mask"}};
+  int checked = 0;
+  for (const auto& [name, mask_name] : masked) {
+    SCOPED_TRACE(name);
+    const HeadTensor& mask = original.get(mask_name);
+    const HeadTensor& a = original.get(name);
+    const HeadTensor& b = averaged.get(name);
+    for (int y = 0; y < original.height; ++y) {
+      for (int x = 0; x < original.width; ++x) {
+        if (mask.at(0, y, x) == 0.f) continue;
+        for (int c = 0; c < a.channels; ++c) {
+          ASSERT_NEAR(b.at(c, y, x), a.at(c, y, x), 1e-5) << "channel " << c << " cell " << x << "," << y;
+          ++checked;
+        }
+      }
+    }
+  }
+  EXPECT_GT(checked, 100);
+  for (const char* name : {head::kHm, head::kHmHp}) {
+    const HeadTensor& a = original.get(name);
+    const HeadTensor& b = averaged.get(name);
+    for (size_t i = 0; i < a.data.size(); ++i) ASSERT_NEAR(b.data[i], a.data[i], 1e-6) << name << " " << i;
+  }
+}
+
+TEST(FlipTestTest, AveragingHeadsOfDifferentSizesThrows) {
+  Heads a, b;
+  a.height = a.width = 4;
+  b.height = b.width = 8;
+  EXPECT_THROW(averageWithMirrored(&a, b), std::invalid_argument);
+}
+
+// With the flip test on, the network's output for the mirror of an input is the
+// mirror of its output for the input (each is the average of the same two passes).
+TEST(FlipTestTest, TheNetworksFlipTestIsMirrorEquivariant) {
+  std::string error;
+  OnnxNetworkOptions options;
+  options.flip_test = FlipTest::kAverage;
+  auto net = OnnxNetwork::load(kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml", &error, options);
+  ASSERT_TRUE(net) << error;
+  ASSERT_EQ(net->flipTest(), FlipTest::kAverage);
+  NetworkInputs in, in_m;
+  inputsAndMirror(net->description(), &in, &in_m);
+
+  const Heads out = net->forward(in);
+  Heads mapped = out;
+  averageWithMirrored(&mapped, net->forward(in_m));
+  int compared = 0;
+  for (const auto& [name, t] : out.tensors) {
+    for (size_t i = 0; i < t.data.size(); ++i, ++compared)
+      ASSERT_NEAR(mapped.get(name).data[i], t.data[i], 2e-5) << name << " " << i;
+  }
+  EXPECT_GT(compared, 1000);
+
+  // ... and it is not the plain pass (the second pass did run and count).
+  auto plain = OnnxNetwork::load(kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml", &error);
+  ASSERT_TRUE(plain) << error;
+  EXPECT_GT(maxDifference(plain->forward(in), out), 1e-3);
+}
+
+// Alternate: even passes are the plain network, odd ones the mirrored pass
+// mapped back; reset() starts again with a plain one.
+TEST(FlipTestTest, AlternateMirrorsEveryOtherPassAndRestartsAtReset) {
+  std::string error;
+  auto plain = OnnxNetwork::load(kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml", &error);
+  ASSERT_TRUE(plain) << error;
+  OnnxNetworkOptions options;
+  options.flip_test = FlipTest::kAlternate;
+  auto net = OnnxNetwork::load(kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml", &error, options);
+  ASSERT_TRUE(net) << error;
+  NetworkInputs in, in_m;
+  inputsAndMirror(net->description(), &in, &in_m);
+  const Heads direct = plain->forward(in);
+  const Heads via_mirror = unmirrorHeads(plain->forward(in_m));
+  ASSERT_GT(maxDifference(direct, via_mirror), 1e-3);  // the two passes differ
+
+  EXPECT_LT(maxDifference(net->forward(in), direct), 1e-6);
+  EXPECT_LT(maxDifference(net->forward(in), via_mirror), 1e-6);
+  EXPECT_LT(maxDifference(net->forward(in), direct), 1e-6);
+  net->forward(in);
+  net->reset();
+  EXPECT_LT(maxDifference(net->forward(in), direct), 1e-6);
+  EXPECT_LT(maxDifference(net->forward(in), via_mirror), 1e-6);
+}
