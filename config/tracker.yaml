@@ -30,10 +30,12 @@ marker_lifetime: 0.5
 # Feed the previous frame's rendered tracks to the network (CenterPoseTrack's
 # prior heatmaps, SPEC 5). false = frame-by-frame network, tracking still on.
 use_prior_heatmaps: true
-# Also run each frame mirrored and average the two passes' heads (test-time
-# flip averaging, not in the paper): better corners and dimensions for twice
-# the network time (models/README.md has the numbers).
-flip_test: off
+# Test-time flip (not in the paper; models/README.md has the numbers):
+# "alternate" runs every other frame mirrored (its heads mapped back), so the
+# Kalman and dimension filters average both views at no extra cost; "average"
+# runs both every frame and averages the heads (the best boxes, twice the
+# network time); "off" runs the network once, as trained.
+flip_test: alternate
 
 # --- Category --------------------------------------------------------------
 # Which section of `categories` to use. The launch args `model` and

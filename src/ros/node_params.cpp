@@ -65,8 +65,11 @@ bool loadNodeParams(const ros::NodeHandle& pnh, NodeParams* p, std::string* erro
   read(pnh, "marker_lifetime", &p->marker_lifetime_s);
   read(pnh, "reset_on_time_jump", &p->reset_on_time_jump);
   read(pnh, "use_prior_heatmaps", &p->pipeline.use_prior_heatmaps);
+  // YAML 1.1 reads a bare off / on as a boolean: accept it (on = average).
   std::string flip_test = flipTestName(p->pipeline.flip_test);
-  read(pnh, "flip_test", &flip_test);
+  bool flip_test_bool = false;
+  if (pnh.getParam("flip_test", flip_test_bool)) flip_test = flip_test_bool ? "average" : "off";
+  else read(pnh, "flip_test", &flip_test);
   if (!parseFlipTest(flip_test, &p->pipeline.flip_test))
     return fail(error, "flip_test must be off, average or alternate, not '" + flip_test + "'");
   readCoreParams(ros::NodeHandle(pnh, "core"), &p->pipeline.core);

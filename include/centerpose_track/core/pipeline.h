@@ -25,8 +25,9 @@ struct PipelineConfig {
   // Feed the rendered prior heatmaps of the current tracks to the network
   // (CenterPoseTrack). false = frame-by-frame network, tracking still on.
   bool use_prior_heatmaps = true;
-  // Test-time flip (flip_test.h, OnnxNetworkOptions; not in the paper).
-  FlipTest flip_test = FlipTest::kOff;
+  // Test-time flip (flip_test.h, OnnxNetworkOptions; not in the paper):
+  // alternate is free and improves the tracked boxes (models/README.md).
+  FlipTest flip_test = FlipTest::kAlternate;
 };
 
 // Wall-clock milliseconds of each stage of one process() call.
