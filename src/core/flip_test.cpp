@@ -1,3 +1,5 @@
+// Test-time flip (flip_test.h): the mirror of the input blobs and the head by
+// head rules that map the mirrored pass back onto the frame (docs/evaluation.md).
 #include "centerpose_track/core/flip_test.h"
 
 #include <stdexcept>
