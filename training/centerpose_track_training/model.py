@@ -124,9 +124,10 @@ class ExportWrapper(nn.Module):
 
     fuse_heads: the heads' 3x3 convs become one conv with their filters stacked,
     and their 1x1 convs one grouped 1x1 conv (one group per head, its outputs
-    padded to the widest head), split by head. The same function (the parity check compares it with the unfused
-    net), but one large convolution instead of eleven small ones: about half
-    the network's time was spent in the eleven head convs in OpenCV DNN.
+    padded to the widest head), split by head. The same function (a unit test
+    compares it with the unfused net), but one large convolution instead of
+    eleven small ones: about half the network's time was spent in the eleven
+    head convs in OpenCV DNN.
     Built from the weights at construction: make the wrapper after loading."""
 
     def __init__(self, net, fuse_heads=False):
@@ -151,6 +152,7 @@ def _fused_heads(heads):
     """3x3 conv (every head's filters stacked) + ReLU + grouped 1x1 conv; returns
     it and the output channels per group (head k's outputs lead group k)."""
     cin, mid = heads[0].conv.in_channels, heads[0].conv.out_channels
+    assert all(h.conv.in_channels == cin and h.conv.out_channels == mid for h in heads), "heads differ in width"
     width = max(h.out.out_channels for h in heads)
     n = len(heads)
     conv = nn.Conv2d(cin, n * mid, 3, 1, 1)
