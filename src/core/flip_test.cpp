@@ -40,50 +40,7 @@ constexpr std::array<int, kNumCorners> kMirroredCorners = {
     {mirrorXCorner(0), mirrorXCorner(1), mirrorXCorner(2), mirrorXCorner(3), mirrorXCorner(4), mirrorXCorner(5),
      mirrorXCorner(6), mirrorXCorner(7)}};
 
-}  // namespace
-
-const int* mirroredCornerChannels() { return kMirroredCorners.data(); }
-
-bool parseFlipTest(const std::string& name, FlipTest* mode) {
-  for (FlipTest m : {FlipTest::kOff, FlipTest::kAverage, FlipTest::kAlternate}) {
-    if (name == flipTestName(m)) {
-      *mode = m;
-      return true;
-    }
-  }
-  return false;
-}
-
-const char* flipTestName(FlipTest mode) {
-  switch (mode) {
-    case FlipTest::kAverage: return "average";
-    case FlipTest::kAlternate: return "alternate";
-    default: return "off";
-  }
-}
-
-cv::Mat mirrorBlob(const cv::Mat& blob, const std::array<float, 3>& pad_value, const int* channel_source) {
-  if (blob.dims != 4 || blob.size[0] != 1 || blob.type() != CV_32F || !blob.isContinuous()) {
-    throw std::invalid_argument("mirrorBlob: expected a continuous 1 x C x H x W float blob");
-  }
-  const int channels = blob.size[1], height = blob.size[2], width = blob.size[3];
-  cv::Mat out(blob.dims, blob.size.p, CV_32F);
-  const size_t plane = size_t(height) * width;
-  for (int c = 0; c < channels; ++c) {
-    const int src_c = channel_source ? channel_source[c] : c;
-    const float* src = blob.ptr<float>() + size_t(src_c) * plane;
-    float* dst = out.ptr<float>() + size_t(c) * plane;
-    const float pad = c < 3 ? pad_value[c] : 0.0f;
-    for (int y = 0; y < height; ++y) {
-      const float* s = src + size_t(y) * width;
-      float* d = dst + size_t(y) * width;
-      d[0] = pad;
-      for (int x = 1; x < width; ++x) d[x] = s[width - x];  // x' = W - x
-    }
-  }
-  return out;
-}
-
+// heads <- w heads + (1 - w) (mirrored mapped back): 1/2 averages, 0 replaces.
 void blendMirrored(Heads* heads, const Heads& mirrored, float self_weight) {
   if (heads->height != mirrored.height || heads->width != mirrored.width) {
     throw std::invalid_argument("blendMirrored: head sizes differ (" + std::to_string(heads->width) + " vs " +
@@ -111,6 +68,57 @@ void blendMirrored(Heads* heads, const Heads& mirrored, float self_weight) {
           out = self_weight * out + (1.0f - self_weight) * v;
         }
       }
+    }
+  }
+}
+
+}  // namespace
+
+const int* mirroredCornerChannels() { return kMirroredCorners.data(); }
+
+bool parseFlipTest(const std::string& name, FlipTest* mode) {
+  for (FlipTest m : {FlipTest::kOff, FlipTest::kAverage, FlipTest::kAlternate}) {
+    if (name == flipTestName(m)) {
+      *mode = m;
+      return true;
+    }
+  }
+  return false;
+}
+
+FlipTest flipTestFromName(const std::string& name) {
+  FlipTest mode;
+  if (!parseFlipTest(name, &mode))
+    throw std::invalid_argument("flip test: off, average or alternate, not '" + name + "'");
+  return mode;
+}
+
+const char* flipTestName(FlipTest mode) {
+  switch (mode) {
+    case FlipTest::kAverage: return "average";
+    case FlipTest::kAlternate: return "alternate";
+    default: return "off";
+  }
+}
+
+void mirrorBlob(const cv::Mat& blob, cv::Mat* out, const std::array<float, 3>& pad_value, const int* channel_source) {
+  if (blob.dims != 4 || blob.size[0] != 1 || blob.type() != CV_32F || !blob.isContinuous()) {
+    throw std::invalid_argument("mirrorBlob: expected a continuous 1 x C x H x W float blob");
+  }
+  if (out == &blob || out->data == blob.data) throw std::invalid_argument("mirrorBlob: cannot mirror in place");
+  const int channels = blob.size[1], height = blob.size[2], width = blob.size[3];
+  out->create(blob.dims, blob.size.p, CV_32F);
+  const size_t plane = size_t(height) * width;
+  for (int c = 0; c < channels; ++c) {
+    const int src_c = channel_source ? channel_source[c] : c;
+    const float* src = blob.ptr<float>() + size_t(src_c) * plane;
+    float* dst = out->ptr<float>() + size_t(c) * plane;
+    const float pad = c < 3 ? pad_value[c] : 0.0f;
+    for (int y = 0; y < height; ++y) {
+      const float* s = src + size_t(y) * width;
+      float* d = dst + size_t(y) * width;
+      d[0] = pad;
+      for (int x = 1; x < width; ++x) d[x] = s[width - x];  // x' = W - x
     }
   }
 }

@@ -237,19 +237,19 @@ Heads OnnxNetwork::forward(const NetworkInputs& inputs, InferenceStats* stats) {
 
 Heads OnnxNetwork::runNet(const NetworkInputs& in, InferenceStats* stats) {
   checkInputs(in);
-  const bool mirror_only = flip_test_ == FlipTest::kAlternate && passes_ % 2 == 1;
-  ++passes_;
-  if (flip_test_ == FlipTest::kOff || (flip_test_ == FlipTest::kAlternate && !mirror_only))
-    return runNetOnce(in, stats);
-  // The mirrored pass: every input mirrored the same way, the corner priors relabelled.
+  const bool mirror_only = flip_test_ == FlipTest::kAlternate && passes_++ % 2 == 1;
+  const bool both = flip_test_ == FlipTest::kAverage;
+  if (!mirror_only && !both) return runNetOnce(in, stats);
+  // The mirrored pass: every input mirrored the same way, the corner priors
+  // relabelled, into buffers kept from frame to frame.
   const Clock::time_point start = Clock::now();
-  NetworkInputs mirrored;
-  mirrored.image = mirrorBlob(in.image, image_pad_);
+  NetworkInputs& mirrored = mirrored_inputs_;
+  mirrorBlob(in.image, &mirrored.image, image_pad_);
   if (isTracking()) {
-    mirrored.pre_img = mirrorBlob(in.pre_img.empty() ? in.image : in.pre_img, image_pad_);
-    mirrored.pre_hm = mirrorBlob(in.pre_hm.empty() ? zeros_pre_hm_ : in.pre_hm);
-    mirrored.pre_hm_hp = mirrorBlob(in.pre_hm_hp.empty() ? zeros_pre_hm_hp_ : in.pre_hm_hp, {{0.f, 0.f, 0.f}},
-                                    mirroredCornerChannels());
+    mirrorBlob(in.pre_img.empty() ? in.image : in.pre_img, &mirrored.pre_img, image_pad_);
+    mirrorBlob(in.pre_hm.empty() ? zeros_pre_hm_ : in.pre_hm, &mirrored.pre_hm);
+    mirrorBlob(in.pre_hm_hp.empty() ? zeros_pre_hm_hp_ : in.pre_hm_hp, &mirrored.pre_hm_hp, {{0.f, 0.f, 0.f}},
+               mirroredCornerChannels());
   }
   const double mirror_ms = msSince(start);
   if (mirror_only) {

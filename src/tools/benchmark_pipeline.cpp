@@ -17,12 +17,6 @@ using namespace centerpose_track;
 
 namespace {
 
-FlipTest flipTestArg(const std::string& value) {
-  FlipTest mode;
-  if (!parseFlipTest(value, &mode)) throw std::runtime_error("--flip-test: off, average or alternate, not " + value);
-  return mode;
-}
-
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
@@ -80,7 +74,7 @@ int main(int argc, char** argv) {
       else if (a == "--network") options.network = value();
       else if (a == "--runs") runs = std::max(1, std::stoi(value()));
       else if (a == "--threads") options.num_threads = std::stoi(value());
-      else if (a == "--flip-test") options.flip_test = flipTestArg(value());
+      else if (a == "--flip-test") options.flip_test = flipTestFromName(value());
       else if (a == "--max-frames") options.max_frames = std::stoi(value());
       else if (a == "--warmup") warmup = std::max(0, std::stoi(value()));
       else if (a == "--mode") mode = value();

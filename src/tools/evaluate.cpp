@@ -19,12 +19,6 @@ using namespace centerpose_track;
 
 namespace {
 
-FlipTest flipTestArg(const std::string& value) {
-  FlipTest mode;
-  if (!parseFlipTest(value, &mode)) throw std::runtime_error("--flip-test: off, average or alternate, not " + value);
-  return mode;
-}
-
 void usage() {
   std::cerr
       << "usage: evaluate --sequences DIR [options]\n"
@@ -127,7 +121,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--model") r.model_path = value(), r.network = "onnx";
     else if (a == "--description") r.description_path = value();
     else if (a == "--threads") r.num_threads = std::stoi(value());
-    else if (a == "--flip-test") r.flip_test = flipTestArg(value());
+    else if (a == "--flip-test") r.flip_test = flipTestFromName(value());
     else if (a == "--tables") o->tables = splitList(value());
     else if (a == "--rows") o->rows = splitList(value());
     else if (a == "--out-dir") o->out_dir = value();

@@ -9,6 +9,7 @@
 #include "centerpose_track/core/flip_test.h"
 #include "centerpose_track/core/head_encoder.h"
 #include "centerpose_track/core/onnx_network.h"
+#include "heads_testing.h"
 
 using namespace centerpose_track;
 
@@ -70,15 +71,6 @@ void inputsAndMirror(const ModelDescription& d, NetworkInputs* in, NetworkInputs
   in_m->pre_img = mirrorBlob(in->pre_img, pad);
   in_m->pre_hm = mirrorBlob(in->pre_hm);
   in_m->pre_hm_hp = mirrorBlob(in->pre_hm_hp, {{0.f, 0.f, 0.f}}, mirroredCornerChannels());
-}
-
-double maxDifference(const Heads& a, const Heads& b) {
-  double worst = 0.0;
-  for (const auto& [name, t] : a.tensors) {
-    if (!b.has(name) || b.get(name).data.size() != t.data.size()) return INFINITY;
-    for (size_t i = 0; i < t.data.size(); ++i) worst = std::max(worst, double(std::abs(t.data[i] - b.get(name).data[i])));
-  }
-  return worst;
 }
 
 }  // namespace

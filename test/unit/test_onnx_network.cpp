@@ -14,6 +14,7 @@
 #include "centerpose_track/core/model_description.h"
 #include "centerpose_track/core/onnx_graph_info.h"
 #include "centerpose_track/core/onnx_network.h"
+#include "heads_testing.h"
 
 namespace centerpose_track {
 namespace {
@@ -194,17 +195,6 @@ std::vector<float> readReference(const std::string& fixture) {
 
 std::unique_ptr<OnnxNetwork> loadFixture(const std::string& fixture, std::string* error) {
   return OnnxNetwork::load(kData + fixture + ".onnx", kData + fixture + ".yaml", error);
-}
-
-double maxDifference(const Heads& a, const Heads& b) {
-  double worst = 0.0;
-  for (const auto& [name, t] : a.tensors) {
-    if (!b.has(name)) return INFINITY;
-    const HeadTensor& u = b.get(name);
-    if (u.data.size() != t.data.size()) return INFINITY;
-    for (size_t i = 0; i < t.data.size(); ++i) worst = std::max(worst, double(std::abs(t.data[i] - u.data[i])));
-  }
-  return worst;
 }
 
 cv::Mat testFrame(int seed) {

@@ -22,8 +22,15 @@ namespace centerpose_track {
 // input) is filled with pad_value[c] per channel (or 0 beyond 3 channels).
 // channel_source[c] (optional, C entries) names the input channel that output
 // channel c is read from (the corner heatmaps are relabelled).
-cv::Mat mirrorBlob(const cv::Mat& blob, const std::array<float, 3>& pad_value = {{0.f, 0.f, 0.f}},
-                   const int* channel_source = nullptr);
+// *out is (re)allocated only when its shape differs: the per-frame call reuses it.
+void mirrorBlob(const cv::Mat& blob, cv::Mat* out, const std::array<float, 3>& pad_value = {{0.f, 0.f, 0.f}},
+                const int* channel_source = nullptr);
+inline cv::Mat mirrorBlob(const cv::Mat& blob, const std::array<float, 3>& pad_value = {{0.f, 0.f, 0.f}},
+                          const int* channel_source = nullptr) {
+  cv::Mat out;
+  mirrorBlob(blob, &out, pad_value, channel_source);
+  return out;
+}
 
 // Corner channel order for pre_hm_hp / hm_hp under the mirror (8 entries).
 const int* mirroredCornerChannels();
@@ -36,15 +43,16 @@ enum class FlipTest {
 };
 // "off", "average", "alternate"; false for another name.
 bool parseFlipTest(const std::string& name, FlipTest* mode);
+// The same for command lines: throws std::invalid_argument naming the modes.
+FlipTest flipTestFromName(const std::string& name);
 const char* flipTestName(FlipTest mode);
 
-// heads <- w heads + (1 - w) (the mirrored pass's heads mapped back), head by
-// head (hm, hm_hp, wh, reg, hps, hp_offset, scale, tracking, tracking_hp and
-// the uncertainty heads); a head only one of them has is left as it is. Throws
+// heads <- (heads + the mirrored pass's heads mapped back) / 2, head by head
+// (hm, hm_hp, wh, reg, hps, hp_offset, scale, tracking, tracking_hp and the
+// uncertainty heads); a head only one of them has is left as it is. Throws
 // std::invalid_argument when the two have different head sizes.
-void blendMirrored(Heads* heads, const Heads& mirrored, float self_weight);
-void averageWithMirrored(Heads* heads, const Heads& mirrored);  // w = 1/2
-// The mirrored pass's heads mapped back alone (the heads kRules knows).
+void averageWithMirrored(Heads* heads, const Heads& mirrored);
+// The mirrored pass's heads mapped back alone (the heads listed above).
 Heads unmirrorHeads(const Heads& mirrored);
 
 }  // namespace centerpose_track

@@ -109,8 +109,9 @@ class OnnxNetwork {
   cv::Mat zeros_pre_hm_, zeros_pre_hm_hp_;
   bool has_previous_ = false;
   FlipTest flip_test_ = FlipTest::kOff;
-  long passes_ = 0;  // runNet calls since reset() (kAlternate mirrors the odd ones)
+  long passes_ = 0;  // kAlternate: passes since reset(); the odd ones are mirrored
   std::array<float, 3> image_pad_{{0.f, 0.f, 0.f}};  // a black pixel, normalised
+  NetworkInputs mirrored_inputs_;                      // the mirrored pass's blobs
   InferenceStats last_stats_;
 };
 
