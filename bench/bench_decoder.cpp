@@ -51,7 +51,7 @@ void BM_Decode(benchmark::State& state) {
     benchmark::DoNotOptimize(dets.data());
   }
   state.counters["detections"] = double(found);
-  state.counters["head_side"] = L.outputSize();
+  state.counters["head_side"] = L.outputWidth();
 }
 BENCHMARK(BM_Decode)->Args({1, 512})->Args({5, 512})->Args({1, 256})->Args({5, 256})->Unit(benchmark::kMicrosecond);
 

@@ -35,13 +35,14 @@ cv::Mat frame640x480() {
   return image;
 }
 
+// args: network input width, height.
 void BM_Preprocess640x480(benchmark::State& state) {
-  const int size = int(state.range(0));
-  Preprocessor pre(size, 4, {{0.408, 0.447, 0.470}}, {{0.289, 0.274, 0.278}});
+  const cv::Size input_px(int(state.range(0)), int(state.range(1)));
+  Preprocessor pre(input_px, 4, {{0.408, 0.447, 0.470}}, {{0.289, 0.274, 0.278}});
   const cv::Mat image = frame640x480();
   for (auto _ : state) benchmark::DoNotOptimize(pre.run(image).data);
 }
-BENCHMARK(BM_Preprocess640x480)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Preprocess640x480)->Args({256, 256})->Args({256, 192})->Args({512, 512})->Unit(benchmark::kMillisecond);
 
 // infer() on a 640x480 frame (preprocess + forward + copy) with a zero prior.
 void runInfer(benchmark::State& state, const std::string& onnx, int threads) {
@@ -53,8 +54,8 @@ void runInfer(benchmark::State& state, const std::string& onnx, int threads) {
     state.SkipWithError(error.c_str());
     return;
   }
-  const int s = net->inputSize();
-  PriorHeatmaps prior{HeadTensor(1, s, s), HeadTensor(8, s, s)};
+  const cv::Size s = net->inputPx();
+  PriorHeatmaps prior{HeadTensor(1, s.height, s.width), HeadTensor(8, s.height, s.width)};
   const cv::Mat image = frame640x480();
   double forward_ms = 0.0, preprocess_ms = 0.0;
   for (auto _ : state) {
@@ -65,7 +66,8 @@ void runInfer(benchmark::State& state, const std::string& onnx, int threads) {
   }
   state.counters["forward_ms"] = forward_ms / double(state.iterations());
   state.counters["preprocess_ms"] = preprocess_ms / double(state.iterations());
-  state.counters["input"] = s;
+  state.counters["input_width"] = s.width;
+  state.counters["input_height"] = s.height;
 }
 
 void registerModelBenchmarks() {

@@ -52,10 +52,11 @@ std::string maskName(const std::string& head_name) { return head_name + "_mask";
 HeadEncoder::HeadEncoder(const HeadEncoderOptions& options) : options_(options) {}
 
 void HeadEncoder::allocate(const Letterbox& L, Heads* heads) const {
-  const int S = L.outputSize();
-  if (heads->height != S || heads->width != S) {
+  const int W = L.outputWidth(), H = L.outputHeight();
+  if (heads->height != H || heads->width != W) {
     heads->tensors.clear();
-    heads->height = heads->width = S;
+    heads->height = H;
+    heads->width = W;
   }
   ensure(heads, head::kHm, std::max(options_.num_classes, 1));
   ensure(heads, head::kWh, 2);

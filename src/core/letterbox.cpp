@@ -1,5 +1,6 @@
 // Letterbox similarity transform, SPEC section 1: centre (W/2, H/2) to the input
-// centre, the long side max(W, H) to the input side.
+// centre, scaled as large as fits (for a square input: the long side max(W, H)
+// to the input side).
 #include "centerpose_track/core/letterbox.h"
 
 #include <algorithm>
@@ -8,14 +9,12 @@
 
 namespace centerpose_track {
 
-Letterbox::Letterbox(int image_width, int image_height, int input_size, int output_stride)
-    : image_width_(image_width), image_height_(image_height), input_size_(input_size),
-      output_stride_(output_stride) {
-  const double long_side = std::max(image_width, image_height);
-  scale_ = input_size / long_side;
+Letterbox::Letterbox(int image_width, int image_height, cv::Size input_px, int output_stride)
+    : image_width_(image_width), image_height_(image_height), input_px_(input_px), output_stride_(output_stride) {
+  scale_ = std::min(double(input_px.width) / image_width, double(input_px.height) / image_height);
   // input = scale * (image - c) + input/2, with c = (W/2, H/2).
-  shift_ = Eigen::Vector2d(0.5 * input_size - scale_ * 0.5 * image_width,
-                           0.5 * input_size - scale_ * 0.5 * image_height);
+  shift_ = Eigen::Vector2d(0.5 * input_px.width - scale_ * 0.5 * image_width,
+                           0.5 * input_px.height - scale_ * 0.5 * image_height);
 }
 
 Eigen::Vector2d Letterbox::imageToInput(const Eigen::Vector2d& image_px) const {
@@ -40,8 +39,8 @@ cv::Mat Letterbox::imageToInputAffine() const {
 
 cv::Mat Letterbox::warpToInput(const cv::Mat& image) const {
   cv::Mat input;
-  cv::warpAffine(image, input, imageToInputAffine(), cv::Size(input_size_, input_size_),
-                 cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  cv::warpAffine(image, input, imageToInputAffine(), input_px_, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                 cv::Scalar::all(0));
   return input;
 }
 

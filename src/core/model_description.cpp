@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <utility>
 
 #include <opencv2/core.hpp>
 
@@ -146,11 +147,14 @@ int ModelDescription::inputChannels(const std::string& input_name) {
 
 std::string validateModelDescription(const ModelDescription& d) {
   if (d.name.empty()) return "'name' is empty";
-  if (d.input_size <= 0) return "'input_size' must be > 0, found " + std::to_string(d.input_size);
   if (d.output_stride <= 0) return "'output_stride' must be > 0, found " + std::to_string(d.output_stride);
-  if (d.input_size % d.output_stride != 0) {
-    return "'input_size' (" + std::to_string(d.input_size) + ") must be a multiple of 'output_stride' (" +
-           std::to_string(d.output_stride) + ")";
+  for (const auto& side : {std::make_pair("input_width", d.input_width), std::make_pair("input_height", d.input_height)}) {
+    const std::string key = std::string("'") + side.first + "'";
+    if (side.second <= 0) return key + " must be > 0, found " + std::to_string(side.second);
+    if (side.second % d.output_stride != 0) {
+      return key + " (" + std::to_string(side.second) + ") must be a multiple of 'output_stride' (" +
+             std::to_string(d.output_stride) + ")";
+    }
   }
   for (int c = 0; c < 3; ++c) {
     if (!std::isfinite(d.mean[c])) return "'mean' must hold finite numbers";
@@ -217,7 +221,17 @@ bool loadModelDescription(const std::string& path, ModelDescription* description
   d.name = read.text("name");
   if (read.has("category")) d.category = read.text("category");
   const std::string architecture = read.text("architecture");
-  d.input_size = read.integer("input_size");
+  // Either one square side or both sides, never a mixture.
+  const bool sides = read.has("input_width") || read.has("input_height");
+  if (sides && read.has("input_size")) {
+    return fail("give either 'input_size' (a square input) or 'input_width' and 'input_height', not both");
+  }
+  if (sides) {
+    d.input_width = read.integer("input_width");
+    d.input_height = read.integer("input_height");
+  } else {
+    d.input_width = d.input_height = read.integer("input_size");
+  }
   d.output_stride = read.integer("output_stride");
   d.mean = read.triple("mean");
   d.std = read.triple("std");

@@ -28,8 +28,8 @@ std::string trimmed(const std::string& s) {
 
 bool isHeatmap(const std::string& name) { return name == head::kHm || name == head::kHmHp; }
 
-cv::Mat zerosBlob(int channels, int size) {
-  const int sizes[4] = {1, channels, size, size};
+cv::Mat zerosBlob(int channels, cv::Size size) {
+  const int sizes[4] = {1, channels, size.height, size.width};
   return cv::Mat(4, sizes, CV_32F, cv::Scalar(0));
 }
 
@@ -39,31 +39,30 @@ std::string blobShape(const cv::Mat& m) {
   return s.empty() ? "empty" : s;
 }
 
-// A 1 x C x S x S view of a prior HeadTensor (no copy: setInput copies).
-cv::Mat priorBlob(const HeadTensor& t, int channels, int size, const char* what) {
-  if (t.channels != channels || t.height != size || t.width != size ||
-      t.data.size() != size_t(channels) * size * size) {
+// A 1 x C x H x W view of a prior HeadTensor (no copy: setInput copies).
+cv::Mat priorBlob(const HeadTensor& t, int channels, cv::Size size, const char* what) {
+  if (t.channels != channels || t.height != size.height || t.width != size.width ||
+      t.data.size() != size_t(channels) * size.area()) {
     throw std::invalid_argument(std::string("OnnxNetwork: ") + what + " must be " + std::to_string(channels) + "x" +
-                                std::to_string(size) + "x" + std::to_string(size) + ", got " +
+                                std::to_string(size.height) + "x" + std::to_string(size.width) + ", got " +
                                 std::to_string(t.channels) + "x" + std::to_string(t.height) + "x" +
                                 std::to_string(t.width));
   }
-  const int sizes[4] = {1, channels, size, size};
+  const int sizes[4] = {1, channels, size.height, size.width};
   return cv::Mat(4, sizes, CV_32F, const_cast<float*>(t.data.data()));
 }
 
-void checkBlob(const cv::Mat& m, int channels, int size, const char* what) {
-  if (m.dims != 4 || m.type() != CV_32F || m.size[0] != 1 || m.size[1] != channels || m.size[2] != size ||
-      m.size[3] != size) {
+void checkBlob(const cv::Mat& m, int channels, cv::Size size, const char* what) {
+  if (m.dims != 4 || m.type() != CV_32F || m.size[0] != 1 || m.size[1] != channels || m.size[2] != size.height ||
+      m.size[3] != size.width) {
     throw std::invalid_argument(std::string("OnnxNetwork: input ") + what + " must be a 1x" +
-                                std::to_string(channels) + "x" + std::to_string(size) + "x" + std::to_string(size) +
-                                " CV_32F blob, got " + blobShape(m));
+                                std::to_string(channels) + "x" + std::to_string(size.height) + "x" +
+                                std::to_string(size.width) + " CV_32F blob, got " + blobShape(m));
   }
 }
 
 // Inputs and outputs of the graph against the description (names, shapes).
 std::string checkGraph(const OnnxGraphInfo& graph, const ModelDescription& d) {
-  const int s = d.input_size;
   for (const std::string& name : d.inputs) {
     const OnnxValueInfo* in = graph.findInput(name);
     if (!in) {
@@ -71,12 +70,12 @@ std::string checkGraph(const OnnxGraphInfo& graph, const ModelDescription& d) {
       for (const OnnxValueInfo& v : graph.inputs) found += (found.empty() ? "" : ", ") + v.name;
       return "the model has no input '" + name + "' (its inputs: " + found + ")";
     }
-    const std::vector<int64_t> expected = {1, ModelDescription::inputChannels(name), s, s};
+    const std::vector<int64_t> expected = {1, ModelDescription::inputChannels(name), d.input_height, d.input_width};
     bool ok = in->shape.size() == 4;
     for (size_t i = 0; ok && i < 4; ++i) ok = in->shape[i] < 0 || in->shape[i] == expected[i];
     if (!ok) {
-      return "input '" + name + "' should be " + shapeToString(expected) + " (input_size " + std::to_string(s) +
-             ") but the model declares " + shapeToString(in->shape);
+      return "input '" + name + "' should be " + shapeToString(expected) + " (input " + std::to_string(d.input_width) +
+             " x " + std::to_string(d.input_height) + " px) but the model declares " + shapeToString(in->shape);
     }
   }
   for (const OnnxValueInfo& in : graph.inputs) {
@@ -163,12 +162,13 @@ std::unique_ptr<OnnxNetwork> OnnxNetwork::load(const std::string& onnx_path, con
   network->preprocessor_ = Preprocessor(d);
   network->flip_test_ = options.flip_test;
   for (int c = 0; c < 3; ++c) network->image_pad_[c] = float(-d.mean[c] / d.std[c]);
-  network->zeros_pre_hm_ = zerosBlob(1, d.input_size);
-  network->zeros_pre_hm_hp_ = zerosBlob(8, d.input_size);
+  const cv::Size input_px = network->preprocessor_.inputPx();
+  network->zeros_pre_hm_ = zerosBlob(1, input_px);
+  network->zeros_pre_hm_hp_ = zerosBlob(8, input_px);
 
-  // 3. One forward pass on zeros: every head must come out 1 x C x S/stride x S/stride.
+  // 3. One forward pass on zeros: every head must come out 1 x C x H/stride x W/stride.
   NetworkInputs zeros;
-  zeros.image = zerosBlob(3, d.input_size);
+  zeros.image = zerosBlob(3, input_px);
   std::vector<cv::Mat> outs;
   try {
     network->net_.setInput(zeros.image, input::kImage);
@@ -185,13 +185,13 @@ std::unique_ptr<OnnxNetwork> OnnxNetwork::load(const std::string& onnx_path, con
     return fail(onnx_path, "OpenCV DNN returned " + std::to_string(outs.size()) + " outputs for " +
                                std::to_string(d.outputs.size()) + " requested");
   }
-  const int cells = d.outputSize();
+  const int rows = d.outputHeight(), cols = d.outputWidth();
   for (size_t i = 0; i < outs.size(); ++i) {
     const cv::Mat& m = outs[i];
     const int channels = d.outputs[i].second;
-    if (m.dims != 4 || m.size[0] != 1 || m.size[1] != channels || m.size[2] != cells || m.size[3] != cells) {
+    if (m.dims != 4 || m.size[0] != 1 || m.size[1] != channels || m.size[2] != rows || m.size[3] != cols) {
       return fail(onnx_path, "output '" + d.outputs[i].first + "' should be 1x" + std::to_string(channels) + "x" +
-                                 std::to_string(cells) + "x" + std::to_string(cells) + " (description " +
+                                 std::to_string(rows) + "x" + std::to_string(cols) + " (description " +
                                  description_path + ") but the model gives " + blobShape(m));
     }
   }
@@ -206,7 +206,7 @@ Heads OnnxNetwork::infer(const cv::Mat& image_bgr, const PriorHeatmaps* prior, I
   }
   NetworkInputs inputs;
   if (isTracking() && prior) {
-    const int s = description_.input_size;
+    const cv::Size s = preprocessor_.inputPx();
     inputs.pre_hm = priorBlob(prior->pre_hm, 1, s, "pre_hm");
     inputs.pre_hm_hp = priorBlob(prior->pre_hm_hp, 8, s, "pre_hm_hp");
   }
@@ -269,7 +269,7 @@ Heads OnnxNetwork::runNet(const NetworkInputs& in, InferenceStats* stats) {
 }
 
 void OnnxNetwork::checkInputs(const NetworkInputs& in) const {
-  const int s = description_.input_size;
+  const cv::Size s = preprocessor_.inputPx();
   checkBlob(in.image, 3, s, input::kImage);
   if (isTracking()) {
     checkBlob(in.pre_img.empty() ? in.image : in.pre_img, 3, s, input::kPreImg);
@@ -300,15 +300,15 @@ Heads OnnxNetwork::runNetOnce(const NetworkInputs& in, InferenceStats* stats) {
   stats->forward_ms = msSince(start);
 
   start = Clock::now();
-  const int cells = description_.outputSize();
   Heads heads;
-  heads.height = heads.width = cells;
+  heads.height = description_.outputHeight();
+  heads.width = description_.outputWidth();
   stats->nonfinite_count = 0;
   for (size_t i = 0; i < output_names_.size(); ++i) {
     const std::string& name = output_names_[i];
     const int channels = description_.outputs[i].second;
     const cv::Mat& m = outs.at(i);
-    if (m.total() != size_t(channels) * cells * cells || m.type() != CV_32F) {
+    if (m.total() != size_t(channels) * heads.height * heads.width || m.type() != CV_32F) {
       throw std::runtime_error(onnx_path_ + ": output '" + name + "' came out as " + blobShape(m));
     }
     HeadTensor& t = heads.add(name, channels);

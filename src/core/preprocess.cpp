@@ -41,10 +41,10 @@ bool convertToBgr8(const cv::Mat& image, const std::string& encoding, cv::Mat* i
   return fail("unsupported image encoding '" + encoding + "' (expected bgr8, rgb8, mono8, bgra8 or rgba8)");
 }
 
-Preprocessor::Preprocessor(int input_size, int output_stride, const std::array<double, 3>& mean,
+Preprocessor::Preprocessor(cv::Size input_px, int output_stride, const std::array<double, 3>& mean,
                            const std::array<double, 3>& std, bool rgb)
-    : input_size_(input_size), output_stride_(output_stride), rgb_(rgb) {
-  if (input_size <= 0 || output_stride <= 0) throw std::invalid_argument("Preprocessor: input size and stride must be > 0");
+    : input_px_(input_px), output_stride_(output_stride), rgb_(rgb) {
+  if (input_px.width <= 0 || input_px.height <= 0 || output_stride <= 0) throw std::invalid_argument("Preprocessor: input size and stride must be > 0");
   for (int c = 0; c < 3; ++c) {
     if (!(std[c] > 0.0)) throw std::invalid_argument("Preprocessor: std must be > 0");
     // x = (p / 255 - mean) / std = p * gain + offset.
@@ -54,7 +54,7 @@ Preprocessor::Preprocessor(int input_size, int output_stride, const std::array<d
 }
 
 Preprocessor::Preprocessor(const ModelDescription& description)
-    : Preprocessor(description.input_size, description.output_stride, description.mean, description.std,
+    : Preprocessor(cv::Size(description.input_width, description.input_height), description.output_stride, description.mean, description.std,
                    description.channel_order_rgb) {}
 
 const cv::Mat& Preprocessor::run(const cv::Mat& image_bgr) {
@@ -63,7 +63,7 @@ const cv::Mat& Preprocessor::run(const cv::Mat& image_bgr) {
 }
 
 void Preprocessor::run(const cv::Mat& image_bgr, cv::Mat* blob) {
-  if (input_size_ <= 0) throw std::invalid_argument("Preprocessor: not configured");
+  if (input_px_.width <= 0) throw std::invalid_argument("Preprocessor: not configured");
   if (image_bgr.empty() || image_bgr.type() != CV_8UC3) {
     throw std::invalid_argument("Preprocessor: expected a non-empty 8-bit BGR image (CV_8UC3), got " +
                                 cv::typeToString(image_bgr.type()) + (image_bgr.empty() ? " (empty)" : ""));
@@ -73,16 +73,17 @@ void Preprocessor::run(const cv::Mat& image_bgr, cv::Mat* blob) {
     letterbox_ = letterboxFor(image_bgr.cols, image_bgr.rows);
   }
   // Same flags as Letterbox::warpToInput, into a reused buffer.
-  cv::warpAffine(image_bgr, warped_, letterbox_.imageToInputAffine(), cv::Size(input_size_, input_size_),
-                 cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  cv::warpAffine(image_bgr, warped_, letterbox_.imageToInputAffine(), input_px_, cv::INTER_LINEAR,
+                 cv::BORDER_CONSTANT, cv::Scalar::all(0));
 
   // 2. Normalise + HWC -> CHW in one pass.
-  const int sizes[4] = {1, 3, input_size_, input_size_};
-  if (blob->dims != 4 || blob->type() != CV_32F || blob->size[2] != input_size_ || blob->size[3] != input_size_ ||
+  const int width = input_px_.width, height = input_px_.height;
+  const int sizes[4] = {1, 3, height, width};
+  if (blob->dims != 4 || blob->type() != CV_32F || blob->size[2] != height || blob->size[3] != width ||
       blob->size[1] != 3) {
     blob->create(4, sizes, CV_32F);
   }
-  const size_t plane = size_t(input_size_) * input_size_;
+  const size_t plane = size_t(height) * width;
   float* out[3];
   for (int s = 0; s < 3; ++s) {
     // out[s]: the blob plane of source (BGR) channel s; RGB models take it reversed.
@@ -92,14 +93,14 @@ void Preprocessor::run(const cv::Mat& image_bgr, cv::Mat* blob) {
   const int b = rgb_ ? 2 : 0, r = rgb_ ? 0 : 2;
   const float g0 = gain_[b], g1 = gain_[1], g2 = gain_[r];
   const float o0 = offset_[b], o1 = offset_[1], o2 = offset_[r];
-  cv::parallel_for_(cv::Range(0, input_size_), [&](const cv::Range& rows) {
+  cv::parallel_for_(cv::Range(0, height), [&](const cv::Range& rows) {
     for (int y = rows.start; y < rows.end; ++y) {
       const uint8_t* src = warped_.ptr<uint8_t>(y);
-      const size_t row = size_t(y) * input_size_;
+      const size_t row = size_t(y) * width;
       float* d0 = out[0] + row;
       float* d1 = out[1] + row;
       float* d2 = out[2] + row;
-      for (int x = 0; x < input_size_; ++x, src += 3) {
+      for (int x = 0; x < width; ++x, src += 3) {
         d0[x] = src[0] * g0 + o0;
         d1[x] = src[1] * g1 + o1;
         d2[x] = src[2] * g2 + o2;

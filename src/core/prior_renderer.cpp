@@ -11,12 +11,12 @@ namespace centerpose_track {
 
 namespace {
 
-void reset(HeadTensor* t, int channels, int size) {
-  if (t->channels == channels && t->height == size && t->width == size &&
-      t->data.size() == size_t(channels) * size * size) {
+void reset(HeadTensor* t, int channels, int height, int width) {
+  if (t->channels == channels && t->height == height && t->width == width &&
+      t->data.size() == size_t(channels) * height * width) {
     std::fill(t->data.begin(), t->data.end(), 0.0f);
   } else {
-    *t = HeadTensor(channels, size, size);
+    *t = HeadTensor(channels, height, width);
   }
 }
 
@@ -41,9 +41,9 @@ PriorHeatmaps PriorRenderer::render(const std::vector<Track>& tracks, const Lett
 }
 
 void PriorRenderer::render(const std::vector<Track>& tracks, const Letterbox& L, PriorHeatmaps* out) const {
-  const int S = L.inputSize();
-  reset(&out->pre_hm, 1, S);
-  reset(&out->pre_hm_hp, kNumCorners, S);
+  const int W = L.inputWidth(), H = L.inputHeight();
+  reset(&out->pre_hm, 1, H, W);
+  reset(&out->pre_hm_hp, kNumCorners, H, W);
   for (const Track& t : tracks) {
     if (!(t.score >= params_.prior_min_score)) continue;
     // Radius from the 2D box measured in input pixels.
@@ -54,11 +54,11 @@ void PriorRenderer::render(const std::vector<Track>& tracks, const Letterbox& L,
     const int r = heatmapRadius(size.y(), size.x(), params_.prior_min_overlap);
 
     int x, y;
-    if (toPixel(0.5 * (bmin + bmax), &x, &y)) drawGaussian(out->pre_hm.channel(0), S, S, x, y, r, clampPeak(t.score));
+    if (toPixel(0.5 * (bmin + bmax), &x, &y)) drawGaussian(out->pre_hm.channel(0), W, H, x, y, r, clampPeak(t.score));
     for (int j = 0; j < kNumCorners; ++j) {
       const Eigen::Vector2d& corner_px = t.pose.valid ? t.reprojected_px[j + 1] : t.corner_px[j];
       if (toPixel(L.imageToInput(corner_px), &x, &y))
-        drawGaussian(out->pre_hm_hp.channel(j), S, S, x, y, r, clampPeak(t.corner_confidence[j]));
+        drawGaussian(out->pre_hm_hp.channel(j), W, H, x, y, r, clampPeak(t.corner_confidence[j]));
     }
   }
 }

@@ -55,7 +55,7 @@ void SimulatedNetwork::infer(const std::vector<EncoderObject>& objects, const Le
                              const std::vector<EncoderObject>* previous, Heads* heads) {
   encoder_.allocate(L, heads);
   const HeadEncoderOptions& eo = encoder_.options();
-  const int S = heads->width;
+  const int W = heads->width, H = heads->height;
   auto toCells = [&](double sigma) { return options_.sigma_in_cells ? sigma : L.sigmaImageToOutput(sigma); };
   const double disp_sigma = toCells(options_.displacement_sigma_px);
   const double hm_sigma = toCells(options_.heatmap_sigma_px);
@@ -104,15 +104,15 @@ void SimulatedNetwork::infer(const std::vector<EncoderObject>& objects, const Le
   }
 
   // One false centre peak with a random box, corners inside it and random dims.
-  if (S > 0 && unit(rng_) < options_.false_peak_probability) {
-    std::uniform_int_distribution<int> cell(0, S - 1);
-    const int cx = cell(rng_), cy = cell(rng_);
+  if (W > 0 && H > 0 && unit(rng_) < options_.false_peak_probability) {
+    const int cx = std::uniform_int_distribution<int>(0, W - 1)(rng_);
+    const int cy = std::uniform_int_distribution<int>(0, H - 1)(rng_);
     const double score = options_.false_peak_min_score +
                          (options_.false_peak_max_score - options_.false_peak_min_score) * unit(rng_);
-    const double bw = S * (0.05 + 0.25 * unit(rng_)), bh = S * (0.05 + 0.25 * unit(rng_));
+    const double bw = W * (0.05 + 0.25 * unit(rng_)), bh = H * (0.05 + 0.25 * unit(rng_));
     HeadTensor& hm = heads->get(head::kHm);
     const int cls = std::uniform_int_distribution<int>(0, std::max(hm.channels - 1, 0))(rng_);
-    drawGaussian(hm.channel(cls), S, S, cx, cy, heatmapRadius(bh, bw, eo.min_overlap), float(score));
+    drawGaussian(hm.channel(cls), W, H, cx, cy, heatmapRadius(bh, bw, eo.min_overlap), float(score));
     heads->get(head::kReg).at(0, cy, cx) = float(unit(rng_));
     heads->get(head::kReg).at(1, cy, cx) = float(unit(rng_));
     heads->get(head::kWh).at(0, cy, cx) = float(bw);

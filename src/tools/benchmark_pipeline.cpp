@@ -191,9 +191,9 @@ int main(int argc, char** argv) {
     }
   }
 
-  std::printf("benchmark_pipeline: %s, mode %s, %d frames %dx%d, input %d, %d runs, %d OpenCV threads\n",
+  std::printf("benchmark_pipeline: %s, mode %s, %d frames %dx%d, input %dx%d, %d runs, %d OpenCV threads\n",
               network->describe().c_str(), mode.c_str(), num_frames, camera.width, camera.height,
-              letterbox.inputSize(), runs, cv::getNumThreads());
+              letterbox.inputWidth(), letterbox.inputHeight(), runs, cv::getNumThreads());
   std::printf("%-11s %9s %9s %9s %9s %9s  (ms per frame; per-run means over the frames)\n", "stage", "median",
               "IQR", "min", "max", "p25-p75");
   for (const std::string& s : kStages) {

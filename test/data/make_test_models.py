@@ -1,9 +1,11 @@
 #!/usr/bin/python3
 """Builds the tiny random-weight ONNX fixtures of test_onnx_network (SPEC section 1).
 
-Two models at input 64 (heads 16 x 16): `tiny_cpt` (CenterPoseTrack: inputs image,
-pre_img, pre_hm, pre_hm_hp; all 11 heads; sigmoid inside the graph) and `tiny_cp`
-(plain CenterPose: image only; 7 heads; heatmap logits, sigmoid left to C++).
+Two models at input 64 x 64 (heads 16 x 16): `tiny_cpt` (CenterPoseTrack: inputs
+image, pre_img, pre_hm, pre_hm_hp; all 11 heads; sigmoid inside the graph) and
+`tiny_cp` (plain CenterPose: image only; 7 heads; heatmap logits, sigmoid left to
+C++); and `tiny_cpt_wide`, the tracking model at a non-square input 64 wide x 48
+high (heads 16 x 12), written with input_width / input_height.
 For each it writes <name>.onnx, <name>.yaml (docs/model_description.md) and a
 torch reference: <name>_reference.yml (the input recipe and output list) plus
 <name>_reference.bin (float32 little-endian, the expected Heads content, heads in
@@ -18,7 +20,6 @@ import onnx
 import torch
 import torch.nn as nn
 
-INPUT_SIZE = 64
 STRIDE = 4
 MEAN = [0.408, 0.447, 0.470]
 STD = [0.289, 0.274, 0.278]
@@ -38,8 +39,8 @@ RECIPES = {
 }
 
 
-def recipe_tensor(r):
-    c, y, x = np.meshgrid(np.arange(r["channels"]), np.arange(INPUT_SIZE), np.arange(INPUT_SIZE), indexing="ij")
+def recipe_tensor(r, width, height):
+    c, y, x = np.meshgrid(np.arange(r["channels"]), np.arange(height), np.arange(width), indexing="ij")
     v = r["a"] + r["b"] * np.sin(r["fx"] * (x + 1) + r["fy"] * (y + 1) + r["fc"] * (c + 1) + r["phase"])
     return v.astype(np.float32)[None]
 
@@ -49,7 +50,8 @@ def conv_bn(cin, cout, stride):
 
 
 class TinyCenterPose(nn.Module):
-    """Stride-4 encoder-decoder: 64 -> 32 -> 16 -> 8, nearest upsample back to 16 + skip."""
+    """Stride-4 encoder-decoder: 64 -> 32 -> 16 -> 8, nearest upsample back to 16 + skip
+    (rows 48 -> 24 -> 12 -> 6 -> 12 for the wide fixture)."""
 
     def __init__(self, heads, tracking, sigmoid_in_graph):
         super().__init__()
@@ -118,24 +120,30 @@ def strip_identity(path):
     return [n.op_type for n in graph.node]
 
 
-def write_description(path, name, architecture, inputs, heads, heatmaps_activated):
+def size_keys(width, height):
+    if width == height:
+        return f"input_size: {width}\n"
+    return f"input_width: {width}\ninput_height: {height}\n"
+
+
+def write_description(path, name, architecture, inputs, heads, heatmaps_activated, width, height):
     outputs = ", ".join(f"{h}: {c}" for h, c in heads)
     with open(path, "w") as f:
         f.write("%YAML:1.0\n---\n")
         f.write("# Test fixture written by test/data/make_test_models.py (random weights).\n")
         f.write(f"name: {name}\ncategory: box\narchitecture: {architecture}\n")
-        f.write(f"input_size: {INPUT_SIZE}\noutput_stride: {STRIDE}\n")
+        f.write(size_keys(width, height) + f"output_stride: {STRIDE}\n")
         f.write(f"mean: [{', '.join(map(str, MEAN))}]\nstd: [{', '.join(map(str, STD))}]\n")
         f.write("channel_order: bgr\n")
         f.write(f"heatmaps_activated: {heatmaps_activated}\nuncertainty_lambda: 0.25\n")
         f.write(f"inputs: [{', '.join(inputs)}]\noutputs: {{{outputs}}}\n")
 
 
-def write_reference(out_dir, name, inputs, heads, outputs):
+def write_reference(out_dir, name, inputs, heads, outputs, width, height):
     with open(os.path.join(out_dir, name + "_reference.yml"), "w") as f:
         f.write("%YAML:1.0\n---\n")
         f.write("# value(c, y, x) = a + b * sin(fx (x+1) + fy (y+1) + fc (c+1) + phase), float32\n")
-        f.write(f"input_size: {INPUT_SIZE}\ninputs:\n")
+        f.write(size_keys(width, height) + "inputs:\n")
         for inp in inputs:
             r = RECIPES[inp]
             f.write(f"  - {{ name: {inp}, channels: {r['channels']}, a: {r['a']}, b: {r['b']}, fx: {r['fx']}, "
@@ -147,7 +155,7 @@ def write_reference(out_dir, name, inputs, heads, outputs):
     blob.tofile(os.path.join(out_dir, name + "_reference.bin"))
 
 
-def build(out_dir, name, tracking, seed):
+def build(out_dir, name, tracking, seed, width=64, height=64):
     gen = torch.Generator().manual_seed(seed)
     torch.manual_seed(seed)
     heads = BASE_HEADS + (TRACK_HEADS if tracking else [])
@@ -156,7 +164,7 @@ def build(out_dir, name, tracking, seed):
     model = TinyCenterPose(heads, tracking, sigmoid_in_graph)
     randomise_batchnorm(model, gen)
     model.eval()
-    example = tuple(torch.from_numpy(recipe_tensor(RECIPES[i])) for i in inputs)
+    example = tuple(torch.from_numpy(recipe_tensor(RECIPES[i], width, height)) for i in inputs)
     onnx_path = os.path.join(out_dir, name + ".onnx")
     torch.onnx.export(model, example, onnx_path, input_names=inputs, output_names=[h for h, _ in heads],
                       opset_version=OPSET, do_constant_folding=True)
@@ -166,8 +174,8 @@ def build(out_dir, name, tracking, seed):
     if not sigmoid_in_graph:  # the reference is what Heads must hold: probabilities.
         outputs = [1.0 / (1.0 + np.exp(-o)) if h in HEATMAP_HEADS else o for (h, _), o in zip(heads, outputs)]
     write_description(os.path.join(out_dir, name + ".yaml"), name, "centerpose_track" if tracking else "centerpose",
-                      inputs, heads, 1 if sigmoid_in_graph else 0)
-    write_reference(out_dir, name, inputs, heads, outputs)
+                      inputs, heads, 1 if sigmoid_in_graph else 0, width, height)
+    write_reference(out_dir, name, inputs, heads, outputs, width, height)
     print(f"{name}: ops {sorted(set(ops))}, {os.path.getsize(onnx_path)} bytes")
 
 
@@ -177,6 +185,7 @@ def main():
     args = parser.parse_args()
     build(args.out, "tiny_cpt", tracking=True, seed=7)
     build(args.out, "tiny_cp", tracking=False, seed=11)
+    build(args.out, "tiny_cpt_wide", tracking=True, seed=13, width=64, height=48)
 
 
 if __name__ == "__main__":

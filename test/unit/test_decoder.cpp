@@ -74,7 +74,7 @@ Eigen::Vector2d boxCentreCells(const EncoderObject& o, const Letterbox& L) {
     lo = lo.cwiseMin(q);
     hi = hi.cwiseMax(q);
   }
-  const Eigen::Vector2d limit(L.outputSize() - 1, L.outputSize() - 1);
+  const Eigen::Vector2d limit(L.outputWidth() - 1, L.outputHeight() - 1);
   return 0.5 * (lo.cwiseMax(Eigen::Vector2d::Zero()).cwiseMin(limit) + hi.cwiseMax(Eigen::Vector2d::Zero()).cwiseMin(limit));
 }
 
@@ -106,7 +106,7 @@ TEST(DecoderTest, RecoversCornersFromEncodedHeads) {
         EXPECT_LT((d->corner_px[i] - gt).norm(), 0.05) << "object " << o.id << " corner " << i + 1;
         EXPECT_LT((d->corner_disp_px[i] - gt).norm(), 0.05);
         const Eigen::Vector2d q = L.imageToOutput(gt);
-        const bool inside = q.x() >= 0 && q.y() >= 0 && q.x() < L.outputSize() && q.y() < L.outputSize();
+        const bool inside = q.x() >= 0 && q.y() >= 0 && q.x() < L.outputWidth() && q.y() < L.outputHeight();
         if (inside) {
           EXPECT_TRUE(d->corner_hm_valid[i]) << "object " << o.id << " corner " << i + 1;
           if (d->corner_hm_valid[i]) {

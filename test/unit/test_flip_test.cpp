@@ -17,14 +17,14 @@ namespace {
 
 const std::string kData = std::string(CPT_SOURCE_DIR) + "/test/data/";
 
-cv::Mat randomBlob(int channels, int size, int seed, float lo, float hi, float column0) {
-  const int shape[] = {1, channels, size, size};
+cv::Mat randomBlob(int channels, cv::Size size, int seed, float lo, float hi, float column0) {
+  const int shape[] = {1, channels, size.height, size.width};
   cv::Mat blob(4, shape, CV_32F);
   cv::RNG rng(seed);
   rng.fill(blob, cv::RNG::UNIFORM, lo, hi);
   // Column 0 is what the mirror fills in: with the pad there the mirror is an involution.
   for (int c = 0; c < channels; ++c)
-    for (int y = 0; y < size; ++y) blob.ptr<float>(0, c, y)[0] = column0;
+    for (int y = 0; y < size.height; ++y) blob.ptr<float>(0, c, y)[0] = column0;
   return blob;
 }
 
@@ -57,14 +57,14 @@ EncoderObject mirrored(const EncoderObject& o, int size) {
 // Random network inputs whose column 0 holds the pad (so that mirroring twice
 // gives them back exactly), and their mirror.
 void inputsAndMirror(const ModelDescription& d, NetworkInputs* in, NetworkInputs* in_m) {
-  const int s = d.input_size;
+  const cv::Size s(d.input_width, d.input_height);
   std::array<float, 3> pad;
   for (int c = 0; c < 3; ++c) pad[c] = float(-d.mean[c] / d.std[c]);
   in->image = randomBlob(3, s, 3, -2.f, 2.f, 0.f);
   in->pre_img = randomBlob(3, s, 4, -2.f, 2.f, 0.f);
   for (cv::Mat* blob : {&in->image, &in->pre_img})
     for (int c = 0; c < 3; ++c)
-      for (int y = 0; y < s; ++y) blob->ptr<float>(0, c, y)[0] = pad[c];
+      for (int y = 0; y < s.height; ++y) blob->ptr<float>(0, c, y)[0] = pad[c];
   in->pre_hm = randomBlob(1, s, 5, 0.f, 1.f, 0.f);
   in->pre_hm_hp = randomBlob(8, s, 6, 0.f, 1.f, 0.f);
   in_m->image = mirrorBlob(in->image, pad);
@@ -98,20 +98,22 @@ TEST(FlipTestTest, MirrorXCornerNegatesXOnly) {
   }
 }
 
-TEST(FlipTestTest, MirrorBlobIsSMinusXWithThePadInColumnZero) {
-  const int S = 8;
-  const cv::Mat blob = randomBlob(3, S, 1, 0.f, 1.f, 0.5f);
+TEST(FlipTestTest, MirrorBlobIsWMinusXWithThePadInColumnZero) {
+  const int W = 8, H = 5;  // not square: the mirror is across the width only
+  const cv::Mat blob = randomBlob(3, cv::Size(W, H), 1, 0.f, 1.f, 0.5f);
   const cv::Mat m = mirrorBlob(blob, {{-1.f, -2.f, -3.f}});
+  ASSERT_EQ(m.size[2], H);
+  ASSERT_EQ(m.size[3], W);
   for (int c = 0; c < 3; ++c) {
-    for (int y = 0; y < S; ++y) {
+    for (int y = 0; y < H; ++y) {
       EXPECT_EQ(m.ptr<float>(0, c, y)[0], -1.f - c);
-      for (int x = 1; x < S; ++x) EXPECT_EQ(m.ptr<float>(0, c, y)[x], blob.ptr<float>(0, c, y)[S - x]);
+      for (int x = 1; x < W; ++x) EXPECT_EQ(m.ptr<float>(0, c, y)[x], blob.ptr<float>(0, c, y)[W - x]);
     }
   }
   // Corner channels are relabelled: output channel c reads input channel mirrorXCorner(c).
-  const cv::Mat hp = randomBlob(8, S, 2, 0.f, 1.f, 0.f);
+  const cv::Mat hp = randomBlob(8, cv::Size(W, H), 2, 0.f, 1.f, 0.f);
   const cv::Mat mh = mirrorBlob(hp, {{0.f, 0.f, 0.f}}, mirroredCornerChannels());
-  for (int c = 0; c < 8; ++c) EXPECT_EQ(mh.ptr<float>(0, c, 3)[2], hp.ptr<float>(0, mirrorXCorner(c), 3)[S - 2]);
+  for (int c = 0; c < 8; ++c) EXPECT_EQ(mh.ptr<float>(0, c, 3)[2], hp.ptr<float>(0, mirrorXCorner(c), 3)[W - 2]);
   EXPECT_THROW(mirrorBlob(cv::Mat(4, 4, CV_32F)), std::invalid_argument);
 }
 
@@ -172,12 +174,16 @@ TEST(FlipTestTest, AveragingHeadsOfDifferentSizesThrows) {
 }
 
 // With the flip test on, the network's output for the mirror of an input is the
-// mirror of its output for the input (each is the average of the same two passes).
-TEST(FlipTestTest, TheNetworksFlipTestIsMirrorEquivariant) {
+// mirror of its output for the input (each is the average of the same two passes),
+// for a square and a non-square input.
+class FlipTestFixture : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(FlipTestFixture, TheNetworksFlipTestIsMirrorEquivariant) {
+  const std::string onnx = kData + GetParam() + ".onnx", yaml = kData + GetParam() + ".yaml";
   std::string error;
   OnnxNetworkOptions options;
   options.flip_test = FlipTest::kAverage;
-  auto net = OnnxNetwork::load(kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml", &error, options);
+  auto net = OnnxNetwork::load(onnx, yaml, &error, options);
   ASSERT_TRUE(net) << error;
   ASSERT_EQ(net->flipTest(), FlipTest::kAverage);
   NetworkInputs in, in_m;
@@ -194,10 +200,12 @@ TEST(FlipTestTest, TheNetworksFlipTestIsMirrorEquivariant) {
   EXPECT_GT(compared, 1000);
 
   // ... and it is not the plain pass (the second pass did run and count).
-  auto plain = OnnxNetwork::load(kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml", &error);
+  auto plain = OnnxNetwork::load(onnx, yaml, &error);
   ASSERT_TRUE(plain) << error;
   EXPECT_GT(maxDifference(plain->forward(in), out), 1e-3);
 }
+
+INSTANTIATE_TEST_SUITE_P(Fixtures, FlipTestFixture, ::testing::Values("tiny_cpt", "tiny_cpt_wide"));
 
 // Alternate: even passes are the plain network, odd ones the mirrored pass
 // mapped back; reset() starts again with a plain one.

@@ -60,11 +60,37 @@ TEST(CameraTest, ProjectsOpticalFramePoints) {
   EXPECT_FALSE(cam.isValid());
 }
 
+TEST(LetterboxTest, HandComputedNonSquareInputs) {
+  // 4:3 into 256 x 192: scale 0.4 fills it, no border.
+  const Letterbox fill(640, 480, cv::Size(256, 192), 4);
+  EXPECT_DOUBLE_EQ(fill.inputPerImagePx(), 0.4);
+  EXPECT_EQ(fill.outputWidth(), 64);
+  EXPECT_EQ(fill.outputHeight(), 48);
+  EXPECT_TRUE(fill.imageToInput(Eigen::Vector2d(0, 0)).isApprox(Eigen::Vector2d(0, 0)));
+  EXPECT_TRUE(fill.imageToInput(Eigen::Vector2d(640, 480)).isApprox(Eigen::Vector2d(256, 192)));
+  // 16:9 into 256 x 192: the width limits, scale 0.2, 144 rows of image centred (24 above).
+  const Letterbox wide(1280, 720, cv::Size(256, 192), 4);
+  EXPECT_DOUBLE_EQ(wide.inputPerImagePx(), 0.2);
+  EXPECT_TRUE(wide.imageToInput(Eigen::Vector2d(0, 0)).isApprox(Eigen::Vector2d(0, 24)));
+  EXPECT_TRUE(wide.imageToInput(Eigen::Vector2d(1280, 720)).isApprox(Eigen::Vector2d(256, 168)));
+  // Portrait 480 x 640 into 256 x 192: the height limits, scale 0.3, 56 columns each side.
+  const Letterbox tall(480, 640, cv::Size(256, 192), 4);
+  EXPECT_DOUBLE_EQ(tall.inputPerImagePx(), 0.3);
+  EXPECT_TRUE(tall.imageToInput(Eigen::Vector2d(0, 0)).isApprox(Eigen::Vector2d(56, 0)));
+  EXPECT_TRUE(tall.imageToInput(Eigen::Vector2d(240, 320)).isApprox(Eigen::Vector2d(128, 96)));
+  EXPECT_TRUE(tall.outputToImage(tall.imageToOutput(Eigen::Vector2d(17.5, 401.25))).isApprox(Eigen::Vector2d(17.5, 401.25)));
+  const cv::Mat warped = tall.warpToInput(cv::Mat(640, 480, CV_8UC3, cv::Scalar::all(200)));
+  EXPECT_EQ(warped.size(), cv::Size(256, 192));
+  EXPECT_EQ(warped.at<cv::Vec3b>(96, 10)[0], 0);     // border column
+  EXPECT_EQ(warped.at<cv::Vec3b>(96, 128)[0], 200);  // image
+}
+
 TEST(LetterboxTest, HandComputed640x480Into512) {
   // s = 640 -> scale 0.8; image centre (320, 240) -> (256, 256): shift = (0, 64).
   const Letterbox lb(640, 480, 512, 4);
   EXPECT_DOUBLE_EQ(lb.inputPerImagePx(), 0.8);
-  EXPECT_EQ(lb.outputSize(), 128);
+  EXPECT_EQ(lb.outputWidth(), 128);
+  EXPECT_EQ(lb.outputHeight(), 128);
   EXPECT_TRUE(lb.imageToInput(Eigen::Vector2d(0, 0)).isApprox(Eigen::Vector2d(0, 64)));
   EXPECT_TRUE(lb.imageToInput(Eigen::Vector2d(640, 480)).isApprox(Eigen::Vector2d(512, 448)));
   EXPECT_TRUE(lb.imageToInput(Eigen::Vector2d(320, 240)).isApprox(Eigen::Vector2d(256, 256)));

@@ -67,8 +67,10 @@ TEST(ModelDescriptionTest, ReadsTheTrackingFixture) {
   EXPECT_EQ(d.name, "tiny_cpt");
   EXPECT_EQ(d.category, "box");
   EXPECT_TRUE(d.isTracking());
-  EXPECT_EQ(d.input_size, 64);
-  EXPECT_EQ(d.outputSize(), 16);
+  EXPECT_EQ(d.input_width, 64);
+  EXPECT_EQ(d.input_height, 64);
+  EXPECT_EQ(d.outputWidth(), 16);
+  EXPECT_EQ(d.outputHeight(), 16);
   EXPECT_NEAR(d.mean[2], 0.47, 1e-12);
   EXPECT_NEAR(d.std[0], 0.289, 1e-12);
   EXPECT_FALSE(d.channel_order_rgb);
@@ -80,6 +82,16 @@ TEST(ModelDescriptionTest, ReadsTheTrackingFixture) {
   EXPECT_EQ(d.outputs.back().first, "scale_uncertainty");
   EXPECT_EQ(d.channels("tracking_hp"), 16);
   EXPECT_EQ(d.channels("nope"), 0);
+}
+
+TEST(ModelDescriptionTest, ReadsANonSquareInput) {
+  ModelDescription d;
+  std::string error;
+  ASSERT_TRUE(loadModelDescription(kData + "tiny_cpt_wide.yaml", &d, &error)) << error;
+  EXPECT_EQ(d.input_width, 64);
+  EXPECT_EQ(d.input_height, 48);
+  EXPECT_EQ(d.outputWidth(), 16);
+  EXPECT_EQ(d.outputHeight(), 12);
 }
 
 TEST(ModelDescriptionTest, ReadsTheDocumentedExampleWithComments) {
@@ -147,7 +159,14 @@ INSTANTIATE_TEST_SUITE_P(
         BadDescription{"short_mean", "mean", "mean: [0.4, 0.4]", "'mean' must be a list of 3 numbers"},
         BadDescription{"bad_order", "channel_order", "channel_order: bgra", "unknown channel_order 'bgra'"},
         BadDescription{"bad_activated", "heatmaps_activated", "heatmaps_activated: 2", "must be 0 or 1"},
-        BadDescription{"string_size", "input_size", "input_size: big", "'input_size' must be an integer"}),
+        BadDescription{"string_size", "input_size", "input_size: big", "'input_size' must be an integer"},
+        BadDescription{"size_and_width", "input_size", "input_size: 64\ninput_width: 64",
+                       "either 'input_size' (a square input) or 'input_width' and 'input_height'"},
+        BadDescription{"width_only", "input_size", "input_width: 64", "missing key 'input_height'"},
+        BadDescription{"zero_height", "input_size", "input_width: 64\ninput_height: 0",
+                       "'input_height' must be > 0, found 0"},
+        BadDescription{"height_not_multiple", "input_size", "input_width: 64\ninput_height: 50",
+                       "'input_height' (50) must be a multiple of 'output_stride'"}),
     [](const ::testing::TestParamInfo<BadDescription>& info) { return std::string(info.param.label); });
 
 TEST(ModelDescriptionTest, RejectsAMissingFileAndAFileWithoutHeader) {
@@ -166,17 +185,19 @@ TEST(ModelDescriptionTest, RejectsAMissingFileAndAFileWithoutHeader) {
 // Builds the blobs of a *_reference.yml input recipe (see make_test_models.py).
 NetworkInputs recipeInputs(const std::string& fixture) {
   cv::FileStorage fs(kData + fixture + "_reference.yml", cv::FileStorage::READ);
-  const int s = int(fs["input_size"]);
+  const bool square = !fs["input_size"].empty();
+  const int width = int(fs[square ? "input_size" : "input_width"]);
+  const int height = int(fs[square ? "input_size" : "input_height"]);
   NetworkInputs inputs;
   for (const cv::FileNode& r : fs["inputs"]) {
     const int channels = int(r["channels"]);
     const double a = r["a"], b = r["b"], fx = r["fx"], fy = r["fy"], fc = r["fc"], phase = r["phase"];
-    const int sizes[4] = {1, channels, s, s};
+    const int sizes[4] = {1, channels, height, width};
     cv::Mat blob(4, sizes, CV_32F);
     float* p = blob.ptr<float>();
     for (int c = 0; c < channels; ++c)
-      for (int y = 0; y < s; ++y)
-        for (int x = 0; x < s; ++x)
+      for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x)
           *p++ = float(a + b * std::sin(fx * (x + 1) + fy * (y + 1) + fc * (c + 1) + phase));
     const std::string name = r["name"];
     (name == "image" ? inputs.image : name == "pre_img" ? inputs.pre_img : name == "pre_hm" ? inputs.pre_hm
@@ -218,7 +239,7 @@ TEST_P(FixtureParity, OutputsMatchTheTorchReference) {
     ASSERT_TRUE(heads.has(name)) << name;
     const HeadTensor& t = heads.get(name);
     ASSERT_EQ(t.channels, channels);
-    ASSERT_EQ(t.height, 16);
+    ASSERT_EQ(t.height, net->description().outputHeight());
     ASSERT_EQ(t.width, 16);
     ASSERT_LE(offset + t.data.size(), reference.size());
     double worst = 0.0;
@@ -230,7 +251,7 @@ TEST_P(FixtureParity, OutputsMatchTheTorchReference) {
   EXPECT_EQ(stats.nonfinite_count, 0);
 }
 
-INSTANTIATE_TEST_SUITE_P(Fixtures, FixtureParity, ::testing::Values("tiny_cpt", "tiny_cp"));
+INSTANTIATE_TEST_SUITE_P(Fixtures, FixtureParity, ::testing::Values("tiny_cpt", "tiny_cp", "tiny_cpt_wide"));
 
 TEST(OnnxNetworkTest, RunsTheTrackingFixtureOnAFrame) {
   std::string error;
@@ -248,7 +269,31 @@ TEST(OnnxNetworkTest, RunsTheTrackingFixtureOnAFrame) {
     EXPECT_LE(p, 1.f);
   }
   EXPECT_GE(stats.forward_ms, 0.0);
-  EXPECT_EQ(net->letterboxFor(640, 480).inputSize(), 64);
+  EXPECT_EQ(net->letterboxFor(640, 480).inputWidth(), 64);
+  EXPECT_EQ(net->letterboxFor(640, 480).inputHeight(), 64);
+}
+
+// A 4:3 frame fills a 4:3 input: no letterbox rows, heads H/4 x W/4, and the
+// priors must have the input's shape, not a square one.
+TEST(OnnxNetworkTest, RunsTheNonSquareFixtureOnAFrame) {
+  std::string error;
+  auto net = loadFixture("tiny_cpt_wide", &error);
+  ASSERT_TRUE(net) << error;
+  EXPECT_EQ(net->inputPx(), cv::Size(64, 48));
+  const Letterbox L = net->letterboxFor(640, 480);
+  EXPECT_DOUBLE_EQ(L.inputPerImagePx(), 0.1);
+  EXPECT_TRUE(L.imageToInput(Eigen::Vector2d(0, 0)).isApprox(Eigen::Vector2d(0, 0)));
+  PriorHeatmaps prior{HeadTensor(1, 48, 64), HeadTensor(8, 48, 64)};
+  const Heads heads = net->infer(testFrame(2), &prior);
+  EXPECT_EQ(heads.height, 12);
+  EXPECT_EQ(heads.width, 16);
+  EXPECT_EQ(heads.get(head::kHps).data.size(), size_t(16 * 12 * 16));
+  // The whole blob is image: no pixel of a 4:3 frame is border.
+  const cv::Mat& blob = net->lastInputBlob();
+  ASSERT_EQ(blob.size[2], 48);
+  ASSERT_EQ(blob.size[3], 64);
+  const PriorHeatmaps square{HeadTensor(1, 64, 64), HeadTensor(8, 64, 64)};
+  EXPECT_THROW(net->infer(testFrame(3), &square), std::invalid_argument);
 }
 
 TEST(OnnxNetworkTest, PlainCenterPoseAppliesSigmoidAndIgnoresThePrior) {
@@ -452,14 +497,15 @@ TEST(ShippedModelTest, EveryShippedModelLoadsAndRuns) {
     std::string error;
     auto net = OnnxNetwork::load(onnx.string(), yaml, &error);
     ASSERT_TRUE(net) << error;
-    const int s = net->inputSize();
-    PriorHeatmaps prior{HeadTensor(1, s, s), HeadTensor(8, s, s)};
+    const cv::Size s = net->inputPx();
+    PriorHeatmaps prior{HeadTensor(1, s.height, s.width), HeadTensor(8, s.height, s.width)};
     for (int frame = 0; frame < 2; ++frame) {
       InferenceStats stats;
       const Heads heads = net->infer(testFrame(10 + frame), frame == 0 ? nullptr : &prior, &stats);
       EXPECT_EQ(stats.nonfinite_count, 0);
       EXPECT_EQ(heads.tensors.size(), net->description().outputs.size());
-      EXPECT_EQ(heads.height, s / net->description().output_stride);
+      EXPECT_EQ(heads.height, s.height / net->description().output_stride);
+      EXPECT_EQ(heads.width, s.width / net->description().output_stride);
       for (const char* name : {head::kHm, head::kHmHp}) {
         for (float p : heads.get(name).data) {
           ASSERT_GE(p, 0.f) << name;

@@ -14,8 +14,7 @@ const std::array<double, 3> kMean{{0.408, 0.447, 0.470}};
 const std::array<double, 3> kStd{{0.289, 0.274, 0.278}};
 
 float blobAt(const cv::Mat& blob, int c, int y, int x) {
-  const int s = blob.size[2];
-  return blob.ptr<float>()[(size_t(c) * s + y) * s + x];
+  return blob.ptr<float>()[(size_t(c) * blob.size[2] + y) * blob.size[3] + x];
 }
 
 double normalised(int value, int c) { return (value / 255.0 - kMean[c]) / kStd[c]; }
@@ -25,7 +24,7 @@ double normalised(int value, int c) { return (value / 255.0 - kMean[c]) / kStd[c
 void expectPixelLandsAt(int input_size, int expected_x, int expected_y) {
   cv::Mat image(480, 640, CV_8UC3, cv::Scalar(0, 0, 0));
   image.at<cv::Vec3b>(200, 100) = cv::Vec3b(200, 100, 50);  // B, G, R
-  Preprocessor pre(input_size, 4, kMean, kStd);
+  Preprocessor pre(cv::Size(input_size, input_size), 4, kMean, kStd);
   const cv::Mat& blob = pre.run(image);
   ASSERT_EQ(blob.dims, 4);
   EXPECT_EQ(blob.size[0], 1);
@@ -50,10 +49,27 @@ TEST(PreprocessTest, PixelLandsAtLetterboxedPlaceWithNormalisedValueAt256) { exp
 
 TEST(PreprocessTest, PixelLandsAtLetterboxedPlaceWithNormalisedValueAt512) { expectPixelLandsAt(512, 80, 224); }
 
+// 256 x 192 takes a 640x480 frame at scale 0.4 with no border: pixel (100, 200)
+// lands at (40, 80), and a white frame is white everywhere in the blob.
+TEST(PreprocessTest, ANonSquareInputHasNoBorderForAFrameOfItsShape) {
+  cv::Mat image(480, 640, CV_8UC3, cv::Scalar(0, 0, 0));
+  image.at<cv::Vec3b>(200, 100) = cv::Vec3b(200, 100, 50);
+  Preprocessor pre(cv::Size(256, 192), 4, kMean, kStd);
+  const cv::Mat& blob = pre.run(image);
+  ASSERT_EQ(blob.size[2], 192);
+  ASSERT_EQ(blob.size[3], 256);
+  EXPECT_NEAR(blobAt(blob, 0, 80, 40), normalised(200, 0), 1e-5);
+  EXPECT_NEAR(blobAt(blob, 2, 80, 40), normalised(50, 2), 1e-5);
+  const cv::Mat& white = pre.run(cv::Mat(480, 640, CV_8UC3, cv::Scalar::all(255)));
+  for (int c = 0; c < 3; ++c)
+    for (int y : {0, 95, 191})
+      for (int x : {0, 128, 255}) EXPECT_NEAR(blobAt(white, c, y, x), normalised(255, c), 1e-5) << x << "," << y;
+}
+
 TEST(PreprocessTest, BorderIsNormalisedBlack) {
   // A white 640x480 frame at 256: rows 0..31 and 224..255 are border.
   cv::Mat image(480, 640, CV_8UC3, cv::Scalar(255, 255, 255));
-  Preprocessor pre(256, 4, kMean, kStd);
+  Preprocessor pre(cv::Size(256, 256), 4, kMean, kStd);
   const cv::Mat& blob = pre.run(image);
   for (int c = 0; c < 3; ++c) {
     EXPECT_NEAR(pre.borderValue(c), normalised(0, c), 1e-6);
@@ -68,7 +84,7 @@ TEST(PreprocessTest, BorderIsNormalisedBlack) {
 TEST(PreprocessTest, MatchesLetterboxWarpToInputThenNormalise) {
   cv::Mat image(300, 410, CV_8UC3);
   cv::randu(image, cv::Scalar::all(0), cv::Scalar::all(256));
-  Preprocessor pre(128, 4, kMean, kStd);
+  Preprocessor pre(cv::Size(128, 128), 4, kMean, kStd);
   const cv::Mat& blob = pre.run(image);
   const cv::Mat warped = Letterbox(410, 300, 128, 4).warpToInput(image);
   double max_error = 0.0;
@@ -83,7 +99,7 @@ TEST(PreprocessTest, MatchesLetterboxWarpToInputThenNormalise) {
 
 TEST(PreprocessTest, RgbModelTakesRedAsChannelZero) {
   cv::Mat image(64, 64, CV_8UC3, cv::Scalar(10, 120, 240));  // B, G, R
-  Preprocessor pre(64, 4, kMean, kStd, /*rgb=*/true);
+  Preprocessor pre(cv::Size(64, 64), 4, kMean, kStd, /*rgb=*/true);
   const cv::Mat& blob = pre.run(image);
   EXPECT_NEAR(blobAt(blob, 0, 30, 30), normalised(240, 0), 1e-5);  // mean[0] applies to blob channel 0
   EXPECT_NEAR(blobAt(blob, 1, 30, 30), normalised(120, 1), 1e-5);
@@ -91,7 +107,7 @@ TEST(PreprocessTest, RgbModelTakesRedAsChannelZero) {
 }
 
 TEST(PreprocessTest, ReusesBuffersAndReflectsEachNewFrame) {
-  Preprocessor pre(64, 4, kMean, kStd);
+  Preprocessor pre(cv::Size(64, 64), 4, kMean, kStd);
   const float* first = pre.run(cv::Mat(48, 64, CV_8UC3, cv::Scalar(0, 0, 0))).ptr<float>();
   const cv::Mat& blob = pre.run(cv::Mat(48, 64, CV_8UC3, cv::Scalar(255, 255, 255)));
   EXPECT_EQ(blob.ptr<float>(), first);
@@ -105,7 +121,7 @@ TEST(PreprocessTest, ReusesBuffersAndReflectsEachNewFrame) {
 
 TEST(PreprocessTest, UsesTheModelDescriptionsNormalisation) {
   ModelDescription d;
-  d.input_size = 32;
+  d.input_width = d.input_height = 32;
   d.output_stride = 4;
   d.mean = {{0.5, 0.5, 0.5}};
   d.std = {{0.25, 0.5, 1.0}};
@@ -117,7 +133,7 @@ TEST(PreprocessTest, UsesTheModelDescriptionsNormalisation) {
 }
 
 TEST(PreprocessTest, RejectsImagesThatAreNotBgr8) {
-  Preprocessor pre(64, 4, kMean, kStd);
+  Preprocessor pre(cv::Size(64, 64), 4, kMean, kStd);
   EXPECT_THROW(pre.run(cv::Mat(10, 10, CV_8UC1, cv::Scalar(0))), std::invalid_argument);
   EXPECT_THROW(pre.run(cv::Mat()), std::invalid_argument);
   EXPECT_THROW(pre.run(cv::Mat(10, 10, CV_32FC3, cv::Scalar(0))), std::invalid_argument);

@@ -60,6 +60,24 @@ TEST(PriorRendererTest, PeaksAreTrackScoreAndCornerConfidence) {
   }
 }
 
+// A non-square input: H x W planes, blobs at the letterbox positions; a corner
+// near the bottom edge of the image lands near the bottom row, not off the plane.
+TEST(PriorRendererTest, RendersAtANonSquareInput) {
+  const Letterbox L(640, 480, cv::Size(256, 192));
+  const Track t = makeTrack(0.9, Eigen::Vector4d(200, 300, 400, 470));
+  const PriorHeatmaps prior = PriorRenderer(CoreParams()).render({t}, L);
+  ASSERT_EQ(prior.pre_hm.height, 192);
+  ASSERT_EQ(prior.pre_hm.width, 256);
+  ASSERT_EQ(prior.pre_hm_hp.height, 192);
+  ASSERT_EQ(prior.pre_hm_hp.width, 256);
+  EXPECT_FLOAT_EQ(at(prior.pre_hm, 0, L.imageToInput(t.center_px)), 0.9f);
+  for (int j = 0; j < kNumCorners; ++j) {
+    const Eigen::Vector2d q = L.imageToInput(t.corner_px[j]);
+    ASSERT_LT(q.y(), 192.0);
+    EXPECT_FLOAT_EQ(at(prior.pre_hm_hp, j, q), float(t.corner_confidence[j])) << "corner " << j + 1;
+  }
+}
+
 TEST(PriorRendererTest, RadiusIsTheCornerNetRadiusOfTheBoxInInputPixels) {
   for (int input : {512, 256}) {
     const Letterbox L(640, 480, input);

@@ -89,7 +89,11 @@ def parity_check(net, onnx_path, input_size, seed=0, threads=2):
 
 def description_yaml(name, category, input_size, head_channels, preset=""):
     """The model description read by the C++ loadModelDescription (model_description.h;
-    format in training/README.md). The ONNX file is <stem>.onnx beside <stem>.yaml."""
+    format in docs/model_description.md). The ONNX file is <stem>.onnx beside <stem>.yaml.
+    input_size: a square side (written as input_size) or (width, height)."""
+    width, height = M.input_width_height(input_size)
+    size_lines = ([f"input_size: {width}"] if width == height
+                  else [f"input_width: {width}", f"input_height: {height}"])
     def seq(values):
         # 6 digits: the float32 constants print as written (0.408, not 0.40799999).
         return "[" + ", ".join(f"{float(v):.6g}" for v in values) + "]"
@@ -99,7 +103,7 @@ def description_yaml(name, category, input_size, head_channels, preset=""):
         f"name: {name}",
         f"category: {category}",
         "architecture: centerpose_track",
-        f"input_size: {int(input_size)}",
+        *size_lines,
         f"output_stride: {M.OUTPUT_STRIDE}",
         f"mean: {seq(MEAN_BGR)}",
         f"std: {seq(STD_BGR)}",
@@ -145,10 +149,19 @@ def main(argv=None):
     p.add_argument("--name", default=None, help="file stem (default: from the checkpoint)")
     p.add_argument("--opset", type=int, default=DEFAULT_OPSET)
     p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--input-width", type=int, default=None,
+                   help="graph input width, px (default: the training input size)")
+    p.add_argument("--input-height", type=int, default=None,
+                   help="graph input height, px (default: the training input size). The network is fully "
+                        "convolutional: 192 with width 256 drops the 64 rows a square 256 input spends on "
+                        "letterbox padding for 4:3 frames")
     a = p.parse_args(argv)
     net, args = load_checkpoint_net(a.checkpoint)
     name = a.name or args.get("name", "centerpose_track")
-    diffs = export_model(net, a.out_dir, name, args.get("category", "box"), args["input_size"], a.opset,
+    input_size = (a.input_width or args["input_size"], a.input_height or args["input_size"])
+    if input_size[0] % M.DEEPEST_STRIDE or input_size[1] % M.DEEPEST_STRIDE:
+        raise SystemExit(f"input width and height must be multiples of {M.DEEPEST_STRIDE}, got {input_size}")
+    diffs = export_model(net, a.out_dir, name, args.get("category", "box"), input_size, a.opset,
                          threads=a.threads)
     if max(diffs.values()) > 1e-4:
         raise SystemExit("parity check failed (> 1e-4)")

@@ -16,6 +16,7 @@ HEATMAP_HEADS = ("hm", "hm_hp")
 INPUT_NAMES = ("image", "pre_img", "pre_hm", "pre_hm_hp")
 INPUT_CHANNELS = {"image": 3, "pre_img": 3, "pre_hm": 1, "pre_hm_hp": 8}
 OUTPUT_STRIDE = 4
+DEEPEST_STRIDE = 32  # the encoder's last stage: input sides must be multiples of it
 HEATMAP_PRIOR_BIAS = -2.19  # sigmoid(-2.19) ~ 0.1 (SPEC section 6)
 
 # Backbone presets: stem width, widths of the four stride-2 stages, blocks per
@@ -197,11 +198,19 @@ def count_macs(model, input_size):
     return total[0]
 
 
+def input_width_height(input_size):
+    """(width, height) of an input size given as one square side or a (width, height) pair."""
+    if isinstance(input_size, (tuple, list)):
+        return int(input_size[0]), int(input_size[1])
+    return int(input_size), int(input_size)
+
+
 def example_inputs(input_size, batch=1, generator=None):
-    """Random inputs with the network's shapes (image-like values ~N(0,1), priors in 0..1)."""
-    s = input_size
-    return (torch.randn(batch, 3, s, s, generator=generator), torch.randn(batch, 3, s, s, generator=generator),
-            torch.rand(batch, 1, s, s, generator=generator), torch.rand(batch, 8, s, s, generator=generator))
+    """Random inputs with the network's shapes (image-like values ~N(0,1), priors in 0..1);
+    input_size: a square side or (width, height)."""
+    w, h = input_width_height(input_size)
+    return (torch.randn(batch, 3, h, w, generator=generator), torch.randn(batch, 3, h, w, generator=generator),
+            torch.rand(batch, 1, h, w, generator=generator), torch.rand(batch, 8, h, w, generator=generator))
 
 
 def output_size(input_size):

@@ -104,5 +104,24 @@ class ExportTest(unittest.TestCase):
         self.assertEqual([ins.at(i).string() for i in range(ins.size())], list(M.INPUT_NAMES))
 
 
+class NonSquareExportTest(unittest.TestCase):
+    """The fully convolutional net exported at 64 x 32 (width x height): heads 16 x 8,
+    parity with torch at that shape, and the description says input_width / input_height."""
+
+    def test_non_square_export(self):
+        net = randomised_tiny_net()
+        with tempfile.TemporaryDirectory() as d:
+            diffs = E.export_model(net, d, "wide", "box", (64, 32), threads=1)
+            self.assertLessEqual(max(diffs.values()), 1e-4)
+            feeds = {n: t.numpy() for n, t in zip(M.INPUT_NAMES, M.example_inputs((64, 32)))}
+            self.assertEqual(feeds["pre_hm_hp"].shape, (1, 8, 32, 64))
+            outs, _ = E.cv2_forward(os.path.join(d, "wide.onnx"), feeds, list(M.HEADS), threads=1)
+            self.assertEqual(outs["hps"].shape, (1, 16, 8, 16))
+            fs = cv2.FileStorage(os.path.join(d, "wide.yaml"), cv2.FILE_STORAGE_READ)
+            self.assertTrue(fs.getNode("input_size").empty())
+            self.assertEqual(int(fs.getNode("input_width").real()), 64)
+            self.assertEqual(int(fs.getNode("input_height").real()), 32)
+
+
 if __name__ == "__main__":
     unittest.main()

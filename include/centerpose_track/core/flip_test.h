@@ -4,9 +4,9 @@
 // the network time. The training mirrors its samples the same way (x -> -x, the
 // corners relabelled by mirrorXCorner), so the mirrored pass is in distribution.
 //
-// The mirror is x' = S - x in input pixels (a flip plus a one-pixel shift), so
-// that at stride 4 head cell j maps exactly onto cell W - 1 - j: no resampling,
-// and a sub-cell offset o becomes 1 - o.
+// The mirror is x' = W - x in input pixels, W the input width (a flip plus a
+// one-pixel shift), so that at stride 4 head cell j maps exactly onto cell
+// W / 4 - 1 - j: no resampling, and a sub-cell offset o becomes 1 - o.
 #pragma once
 
 #include <array>
@@ -18,7 +18,7 @@
 
 namespace centerpose_track {
 
-// 1 x C x S x S blob mirrored as x' = S - x; column 0 (x = S, outside the
+// 1 x C x H x W blob mirrored as x' = W - x; column 0 (x = W, outside the
 // input) is filled with pad_value[c] per channel (or 0 beyond 3 channels).
 // channel_source[c] (optional, C entries) names the input channel that output
 // channel c is read from (the corner heatmaps are relabelled).

@@ -1,8 +1,10 @@
 // The letterbox transform of SPEC section 1: one similarity map (uniform scale +
-// shift) that fits the whole image into a square network input, centre to centre,
-// with the long side filling the input. The same map, divided by the output
-// stride, takes image pixels to head cells. Points and standard deviations are
-// mapped both ways; a std only scales.
+// shift) that fits the whole image into the network input, centre to centre, as
+// large as fits. For the square input of SPEC 1 the long side fills the input; a
+// non-square input (say 256 x 192 for 4:3 cameras) drops the padding rows a square
+// one would spend on a 4:3 frame. The same map, divided by the output stride,
+// takes image pixels to head cells. Points and standard deviations are mapped
+// both ways; a std only scales.
 #pragma once
 
 #include <Eigen/Core>
@@ -13,14 +15,21 @@ namespace centerpose_track {
 class Letterbox {
  public:
   Letterbox() = default;
-  // input_size: side of the square network input in pixels; output_stride: input
-  // pixels per head cell (4 for CenterPose).
-  Letterbox(int image_width, int image_height, int input_size, int output_stride = 4);
+  // input_px: network input width x height in pixels; output_stride: input pixels
+  // per head cell (4 for CenterPose).
+  Letterbox(int image_width, int image_height, cv::Size input_px, int output_stride = 4);
+  // A square input of side input_side_px.
+  Letterbox(int image_width, int image_height, int input_side_px, int output_stride = 4)
+      : Letterbox(image_width, image_height, cv::Size(input_side_px, input_side_px), output_stride) {}
 
   int imageWidth() const { return image_width_; }
   int imageHeight() const { return image_height_; }
-  int inputSize() const { return input_size_; }
-  int outputSize() const { return input_size_ / output_stride_; }
+  int inputWidth() const { return input_px_.width; }
+  int inputHeight() const { return input_px_.height; }
+  cv::Size inputPx() const { return input_px_; }
+  // Head cells across and down (input / stride, rounded down as the network does).
+  int outputWidth() const { return input_px_.width / output_stride_; }
+  int outputHeight() const { return input_px_.height / output_stride_; }
   int outputStride() const { return output_stride_; }
 
   // Network input pixels per image pixel.
@@ -46,7 +55,8 @@ class Letterbox {
 
  private:
   int image_width_ = 0, image_height_ = 0;
-  int input_size_ = 0, output_stride_ = 4;
+  cv::Size input_px_{0, 0};
+  int output_stride_ = 4;
   double scale_ = 1.0;               // input px per image px
   Eigen::Vector2d shift_{0.0, 0.0};  // input = scale * image + shift
 };

@@ -18,17 +18,18 @@ enum class Architecture {
 
 // Network input names (docs/model_description.md).
 namespace input {
-constexpr const char* kImage = "image";          // 3 x S x S, normalised frame
-constexpr const char* kPreImg = "pre_img";       // 3 x S x S, previous normalised frame
-constexpr const char* kPreHm = "pre_hm";         // 1 x S x S, 0..1 prior centres
-constexpr const char* kPreHmHp = "pre_hm_hp";    // 8 x S x S, 0..1 prior corners
+constexpr const char* kImage = "image";          // 3 x H x W, normalised frame
+constexpr const char* kPreImg = "pre_img";       // 3 x H x W, previous normalised frame
+constexpr const char* kPreHm = "pre_hm";         // 1 x H x W, 0..1 prior centres
+constexpr const char* kPreHmHp = "pre_hm_hp";    // 8 x H x W, 0..1 prior corners
 }  // namespace input
 
 struct ModelDescription {
   std::string name;
   std::string category;  // free text ("box", "cup"...); may be empty
   Architecture architecture = Architecture::kCenterPoseTrack;
-  int input_size = 0;     // side S of the square network input, px
+  // Network input width W and height H, px ('input_size: S' in the file sets both).
+  int input_width = 0, input_height = 0;
   int output_stride = 4;  // input px per head cell
   // Per network input channel, in channel_order: x_c = (pixel_c / 255 - mean[c]) / std[c].
   std::array<double, 3> mean{{0.408, 0.447, 0.470}};
@@ -39,7 +40,8 @@ struct ModelDescription {
   std::vector<std::string> inputs;                    // ONNX input names, as listed
   std::vector<std::pair<std::string, int>> outputs;   // head name -> channels, as listed
 
-  int outputSize() const { return output_stride > 0 ? input_size / output_stride : 0; }
+  int outputWidth() const { return output_stride > 0 ? input_width / output_stride : 0; }
+  int outputHeight() const { return output_stride > 0 ? input_height / output_stride : 0; }
   bool isTracking() const { return architecture == Architecture::kCenterPoseTrack; }
   // Channels of a head, or 0 when the model does not emit it.
   int channels(const std::string& head_name) const;

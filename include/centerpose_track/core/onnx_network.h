@@ -36,7 +36,7 @@ struct InferenceStats {
   int nonfinite_count = 0;     // NaN / Inf values replaced in the outputs
 };
 
-// Blobs as the network takes them, all 1 x C x S x S CV_32F. pre_* are used only
+// Blobs as the network takes them, all 1 x C x H x W CV_32F. pre_* are used only
 // by centerpose_track models; an empty pre_hm / pre_hm_hp means zeros.
 struct NetworkInputs {
   cv::Mat image;      // C = 3, normalised
@@ -57,8 +57,8 @@ class OnnxNetwork {
   // Loads and checks a model. On failure returns nullptr and sets *error to
   // "<file>: <what was expected> <what was found>". Checks: both files readable;
   // the description valid; the ONNX graph's inputs are exactly the description's,
-  // each 1 x C x S x S; every listed head is a graph output; one forward pass on
-  // zeros gives each head as 1 x C x S/stride x S/stride.
+  // each 1 x C x H x W; every listed head is a graph output; one forward pass on
+  // zeros gives each head as 1 x C x H/stride x W/stride.
   static std::unique_ptr<OnnxNetwork> load(const std::string& onnx_path, const std::string& description_path,
                                            std::string* error, const OnnxNetworkOptions& options = {});
   // The description beside a model: "<dir>/<stem>.yaml" for "<dir>/<stem>.onnx".
@@ -67,7 +67,7 @@ class OnnxNetwork {
   // One frame (8-bit BGR, any size). For centerpose_track models pre_img is the
   // previous frame given to infer() (this frame on the first call and after
   // reset()), pre_hm / pre_hm_hp come from `prior` (nullptr: zeros; sizes must be
-  // 1 / 8 x S x S). Plain centerpose models ignore `prior`. hm / hm_hp come out as
+  // 1 / 8 x H x W). Plain centerpose models ignore `prior`. hm / hm_hp come out as
   // probabilities; NaN / Inf outputs become 0 (counted in stats). Throws
   // std::invalid_argument on a bad image or prior, std::runtime_error if OpenCV fails.
   Heads infer(const cv::Mat& image_bgr, const PriorHeatmaps* prior = nullptr, InferenceStats* stats = nullptr);
@@ -83,7 +83,7 @@ class OnnxNetwork {
   const ModelDescription& description() const { return description_; }
   bool isTracking() const { return description_.isTracking(); }
   FlipTest flipTest() const { return flip_test_; }
-  int inputSize() const { return description_.input_size; }
+  cv::Size inputPx() const { return preprocessor_.inputPx(); }
   // The letterbox infer() applies to a frame of this size (decoder, renderer).
   Letterbox letterboxFor(int image_width, int image_height) const {
     return preprocessor_.letterboxFor(image_width, image_height);

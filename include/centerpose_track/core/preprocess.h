@@ -1,6 +1,6 @@
-// Network input preparation, SPEC section 1: letterbox the frame into the square
+// Network input preparation, SPEC section 1: letterbox the frame into the network
 // input (core/letterbox.h), then x = (pixel / 255 - mean) / std per channel in the
-// model's channel order, as a 1 x 3 x S x S CV_32F blob (NCHW).
+// model's channel order, as a 1 x 3 x H x W CV_32F blob (NCHW).
 #pragma once
 
 #include <array>
@@ -22,8 +22,9 @@ bool convertToBgr8(const cv::Mat& image, const std::string& encoding, cv::Mat* i
 class Preprocessor {
  public:
   Preprocessor() = default;
-  // mean / std per network input channel; rgb: channel 0 of the blob is red.
-  Preprocessor(int input_size, int output_stride, const std::array<double, 3>& mean,
+  // input_px: network input width x height; mean / std per network input channel;
+  // rgb: channel 0 of the blob is red.
+  Preprocessor(cv::Size input_px, int output_stride, const std::array<double, 3>& mean,
                const std::array<double, 3>& std, bool rgb = false);
   explicit Preprocessor(const ModelDescription& description);
 
@@ -31,26 +32,27 @@ class Preprocessor {
   // the buffers of the previous call. Throws std::invalid_argument on another type.
   // The returned blob is valid until the next call.
   const cv::Mat& run(const cv::Mat& image_bgr);
-  // The same into a caller's blob (allocated on first use, 1 x 3 x S x S CV_32F).
+  // The same into a caller's blob (allocated on first use, 1 x 3 x H x W CV_32F).
   void run(const cv::Mat& image_bgr, cv::Mat* blob);
 
   const cv::Mat& blob() const { return blob_; }
   // The letterbox of the last frame (or of any frame size).
   const Letterbox& letterbox() const { return letterbox_; }
   Letterbox letterboxFor(int image_width, int image_height) const {
-    return Letterbox(image_width, image_height, input_size_, output_stride_);
+    return Letterbox(image_width, image_height, input_px_, output_stride_);
   }
-  int inputSize() const { return input_size_; }
+  cv::Size inputPx() const { return input_px_; }
   // The blob value of a black pixel (the letterbox border), per blob channel.
   float borderValue(int channel) const { return offset_[channel]; }
 
  private:
-  int input_size_ = 0, output_stride_ = 4;
+  cv::Size input_px_{0, 0};
+  int output_stride_ = 4;
   bool rgb_ = false;
   std::array<float, 3> gain_{{1.f, 1.f, 1.f}};    // 1 / (255 std), per blob channel
   std::array<float, 3> offset_{{0.f, 0.f, 0.f}};  // -mean / std, per blob channel
   Letterbox letterbox_;
-  cv::Mat warped_;  // S x S CV_8UC3, reused
+  cv::Mat warped_;  // H x W CV_8UC3, reused
   cv::Mat blob_;
 };
 

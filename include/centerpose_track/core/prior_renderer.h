@@ -13,8 +13,8 @@
 namespace centerpose_track {
 
 struct PriorHeatmaps {
-  HeadTensor pre_hm;     // 1 x S x S, S = letterbox.inputSize(), values 0..1
-  HeadTensor pre_hm_hp;  // 8 x S x S, channel j = corner j + 1
+  HeadTensor pre_hm;     // 1 x H x W (the letterbox's input size), values 0..1
+  HeadTensor pre_hm_hp;  // 8 x H x W, channel j = corner j + 1
 };
 
 class PriorRenderer {
