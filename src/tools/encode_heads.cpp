@@ -24,12 +24,13 @@ void usage() {
          "  --sequence DIR    sequence folder (annotation.json, docs/sequence_format.md)\n"
          "  --frame N         frame index\n"
          "  --previous K      previous frame for the tracking heads (default: max(N - 1, 0))\n"
-         "  --input-size S    network input side in pixels (default 256; heads are S / 4)\n"
+         "  --input-size S    network input width (and height) in pixels (default 256; heads are S / 4)\n"
+         "  --input-height H  network input height when it differs from the width\n"
          "  --out FILE        output, .yml / .yml.gz / .json (cv::FileStorage)\n"
          "Objects as the training data builds them: every object of the frame, class 0,\n"
          "keypoints_px and visible_fraction of the frame, dimensions_m of the sequence's\n"
          "object with that id (1, 1, 1 if absent); no augmentation, letterbox of SPEC 1.\n"
-         "Output layout: integers input_size, output_stride, height, width (head cells),\n"
+         "Output layout: integers input_size, input_height, output_stride, height, width (head cells),\n"
          "frame, previous; then one CV_32F Mat per tensor, named as the head (heads.h):\n"
          "rows = channels, cols = height * width, element (c, y * width + x). Masks are\n"
          "1-row Mats named <head>_mask (wh, reg, hps, hp_offset, scale, tracking; the\n"
@@ -41,7 +42,7 @@ void usage() {
 
 int main(int argc, char** argv) {
   std::string sequence_dir, out_path;
-  int frame = -1, previous = -1, input_size = 256;
+  int frame = -1, previous = -1, input_size = 256, input_height = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -52,11 +53,16 @@ int main(int argc, char** argv) {
     else if (a == "--frame") frame = std::stoi(next());
     else if (a == "--previous") previous = std::stoi(next());
     else if (a == "--input-size") input_size = std::stoi(next());
+    else if (a == "--input-height") input_height = std::stoi(next());
     else if (a == "--out") out_path = next();
     else if (a == "-h" || a == "--help") { usage(); return 0; }
     else { std::cerr << "unknown argument " << a << "\n"; usage(); return 2; }
   }
-  if (sequence_dir.empty() || out_path.empty() || frame < 0 || input_size < 4) { usage(); return 2; }
+  if (input_height == 0) input_height = input_size;
+  if (sequence_dir.empty() || out_path.empty() || frame < 0 || input_size < 4 || input_height < 4) {
+    usage();
+    return 2;
+  }
 
   Sequence seq;
   std::string error;
@@ -71,7 +77,7 @@ int main(int argc, char** argv) {
     return 1;
   }
 
-  const Letterbox letterbox(seq.camera.width, seq.camera.height, input_size, 4);
+  const Letterbox letterbox(seq.camera.width, seq.camera.height, cv::Size(input_size, input_height), 4);
   HeadEncoderOptions options;
   options.num_classes = 1;
   options.write_masks = true;
@@ -85,7 +91,7 @@ int main(int argc, char** argv) {
     std::cerr << "encode_heads: cannot write " << out_path << "\n";
     return 1;
   }
-  fs << "input_size" << input_size << "output_stride" << letterbox.outputStride() << "height" << heads.height
+  fs << "input_size" << input_size << "input_height" << input_height << "output_stride" << letterbox.outputStride() << "height" << heads.height
      << "width" << heads.width << "frame" << frame << "previous" << previous;
   for (const auto& kv : heads.tensors) {
     const HeadTensor& t = kv.second;

@@ -11,7 +11,7 @@ import torch
 from torch.utils.data import Dataset
 
 from .prior_noise import PriorNoiseParams, noisy_prior_heatmaps
-from .targets import apply_affine, encode_targets, letterbox_affine
+from .targets import apply_affine, encode_targets, input_width_height, letterbox_affine
 
 MEAN_BGR = np.array([0.408, 0.447, 0.470], np.float32)
 STD_BGR = np.array([0.289, 0.274, 0.278], np.float32)
@@ -69,18 +69,20 @@ def normalise(image_bgr_u8):
 
 
 def warp(image, affine, input_size):
-    return cv2.warpAffine(image, affine, (input_size, input_size), flags=cv2.INTER_LINEAR,
+    return cv2.warpAffine(image, affine, input_width_height(input_size), flags=cv2.INTER_LINEAR,
                           borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0))
 
 
 def augmentation_affine(rng, input_size, scale_range, shift_frac, flip):
-    """3x3 map input -> input: zoom about the centre, shift, optional x-mirror."""
+    """3x3 map input -> input: zoom about the centre, shift, optional x-mirror
+    (input_size: a square side or (width, height))."""
+    size = np.array(input_width_height(input_size), np.float64)
     s = rng.uniform(1.0 - scale_range, 1.0 + scale_range)
-    dx, dy = rng.uniform(-shift_frac, shift_frac, 2) * input_size
-    c = 0.5 * (input_size - 1)  # pixel-centre convention of cv2.warpAffine
-    a = np.array([[s, 0, c - s * c + dx], [0, s, c - s * c + dy], [0, 0, 1]], np.float64)
+    dx, dy = rng.uniform(-shift_frac, shift_frac, 2) * size
+    cx, cy = 0.5 * (size - 1)  # pixel-centre convention of cv2.warpAffine
+    a = np.array([[s, 0, cx - s * cx + dx], [0, s, cy - s * cy + dy], [0, 0, 1]], np.float64)
     if flip:
-        a = np.array([[-1, 0, input_size - 1], [0, 1, 0], [0, 0, 1]], np.float64) @ a
+        a = np.array([[-1, 0, size[0] - 1], [0, 1, 0], [0, 0, 1]], np.float64) @ a
     return a
 
 
@@ -161,8 +163,9 @@ class SequenceDataset(Dataset):
         # track's first frame) with zero priors, and without this it learns to copy
         # the prior's corners instead of reading them from the image.
         if rng.random() < self.empty_prior_prob:
-            pre_hm = np.zeros((1, s, s), np.float32)
-            pre_hm_hp = np.zeros((8, s, s), np.float32)
+            in_w, in_h = input_width_height(s)
+            pre_hm = np.zeros((1, in_h, in_w), np.float32)
+            pre_hm_hp = np.zeros((8, in_h, in_w), np.float32)
         else:
             prev_input = [dict(keypoints=apply_affine(affine, o["keypoints_px"]),
                                visible_fraction=o["visible_fraction"]) for o in prev_objs]

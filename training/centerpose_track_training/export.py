@@ -91,7 +91,7 @@ def description_yaml(name, category, input_size, head_channels, preset=""):
     """The model description read by the C++ loadModelDescription (model_description.h;
     format in docs/model_description.md). The ONNX file is <stem>.onnx beside <stem>.yaml.
     input_size: a square side (written as input_size) or (width, height)."""
-    width, height = M.input_width_height(input_size)
+    width, height = M.input_width_height(input_size)  # re-exported from targets
     size_lines = ([f"input_size: {width}"] if width == height
                   else [f"input_width: {width}", f"input_height: {height}"])
     def seq(values):
@@ -150,15 +150,16 @@ def main(argv=None):
     p.add_argument("--opset", type=int, default=DEFAULT_OPSET)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--input-width", type=int, default=None,
-                   help="graph input width, px (default: the training input size)")
+                   help="graph input width, px (default: the training input width)")
     p.add_argument("--input-height", type=int, default=None,
-                   help="graph input height, px (default: the training input size). The network is fully "
+                   help="graph input height, px (default: the training input height). The network is fully "
                         "convolutional: 192 with width 256 drops the 64 rows a square 256 input spends on "
                         "letterbox padding for 4:3 frames")
     a = p.parse_args(argv)
     net, args = load_checkpoint_net(a.checkpoint)
     name = a.name or args.get("name", "centerpose_track")
-    input_size = (a.input_width or args["input_size"], a.input_height or args["input_size"])
+    trained_height = args.get("input_height") or args["input_size"]
+    input_size = (a.input_width or args["input_size"], a.input_height or trained_height)
     if input_size[0] % M.DEEPEST_STRIDE or input_size[1] % M.DEEPEST_STRIDE:
         raise SystemExit(f"input width and height must be multiples of {M.DEEPEST_STRIDE}, got {input_size}")
     diffs = export_model(net, a.out_dir, name, args.get("category", "box"), input_size, a.opset,

@@ -7,6 +7,8 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+from .targets import input_width_height
+
 # Head name -> channels for one category, in the order of SPEC section 1.
 HEADS = {
     "hm": 1, "wh": 2, "hps": 16, "reg": 2, "hm_hp": 8, "hp_offset": 2, "scale": 3,
@@ -196,13 +198,6 @@ def count_macs(model, input_size):
     for h in handles:
         h.remove()
     return total[0]
-
-
-def input_width_height(input_size):
-    """(width, height) of an input size given as one square side or a (width, height) pair."""
-    if isinstance(input_size, (tuple, list)):
-        return int(input_size[0]), int(input_size[1])
-    return int(input_size), int(input_size)
 
 
 def example_inputs(input_size, batch=1, generator=None):

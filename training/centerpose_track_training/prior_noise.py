@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .targets import MIN_VISIBLE_FRACTION, draw_gaussian, heatmap_radius
+from .targets import MIN_VISIBLE_FRACTION, draw_gaussian, heatmap_radius, input_width_height
 
 
 @dataclass
@@ -66,10 +66,10 @@ def simulate_prior_points(objects_input, input_size, rng, params=PriorNoiseParam
 
     objects_input: list of dicts with "keypoints" (9 x 2 network-input px) and
     "visible_fraction" (the previous frame's ground truth mapped by the current
-    frame's input affine).
+    frame's input affine). input_size: a square side or (width, height), px.
     """
     points = []
-    s = input_size
+    limit = np.array(input_width_height(input_size), np.float64) - 1.0
     for obj in objects_input:
         if obj.get("visible_fraction", 1.0) < MIN_VISIBLE_FRACTION:
             continue
@@ -82,8 +82,8 @@ def simulate_prior_points(objects_input, input_size, rng, params=PriorNoiseParam
             corners = mid + scale * (corners - mid) + shift
         if params.object_flip_prob > 0 and rng.random() < params.object_flip_prob:
             corners = corners[YAW_180_CHANNEL]
-        lo = np.clip(corners.min(axis=0), 0.0, s - 1.0)
-        hi = np.clip(corners.max(axis=0), 0.0, s - 1.0)
+        lo = np.clip(corners.min(axis=0), 0.0, limit)
+        hi = np.clip(corners.max(axis=0), 0.0, limit)
         box = hi - lo
         if box[0] <= 0 or box[1] <= 0:
             continue
@@ -119,9 +119,10 @@ def simulate_prior_points(objects_input, input_size, rng, params=PriorNoiseParam
 
 
 def render_prior(points, input_size):
-    """pre_hm (1 x S x S) and pre_hm_hp (8 x S x S) in 0..1 by per-pixel max."""
-    pre_hm = np.zeros((1, input_size, input_size), np.float32)
-    pre_hm_hp = np.zeros((8, input_size, input_size), np.float32)
+    """pre_hm (1 x H x W) and pre_hm_hp (8 x H x W) in 0..1 by per-pixel max."""
+    w, h = input_width_height(input_size)
+    pre_hm = np.zeros((1, h, w), np.float32)
+    pre_hm_hp = np.zeros((8, h, w), np.float32)
     for p in points:
         plane = pre_hm[0] if p["kind"] == "centre" else pre_hm_hp[p["channel"]]
         x, y = p["xy"]

@@ -50,11 +50,20 @@ def draw_gaussian(plane, cx, cy, radius, peak=1.0):
     np.maximum(plane[y0:y1 + 1, x0:x1 + 1], blob, out=plane[y0:y1 + 1, x0:x1 + 1])
 
 
+def input_width_height(input_size):
+    """(width, height) of an input size given as one square side or a (width, height) pair."""
+    if isinstance(input_size, (tuple, list)):
+        return int(input_size[0]), int(input_size[1])
+    return int(input_size), int(input_size)
+
+
 def letterbox_affine(image_width, image_height, input_size):
-    """2x3 image -> network input map of SPEC section 1 / letterbox.h."""
-    scale = input_size / float(max(image_width, image_height))
-    return np.array([[scale, 0.0, 0.5 * input_size - scale * 0.5 * image_width],
-                     [0.0, scale, 0.5 * input_size - scale * 0.5 * image_height]], dtype=np.float64)
+    """2x3 image -> network input map of SPEC section 1 / letterbox.h: centre to
+    centre, as large as fits (input_size: a square side or (width, height))."""
+    in_w, in_h = input_width_height(input_size)
+    scale = min(in_w / float(image_width), in_h / float(image_height))
+    return np.array([[scale, 0.0, 0.5 * in_w - scale * 0.5 * image_width],
+                     [0.0, scale, 0.5 * in_h - scale * 0.5 * image_height]], dtype=np.float64)
 
 
 def apply_affine(affine, points):
@@ -71,12 +80,12 @@ def object_box_cells(corners_cells, out_w, out_h):
     return lo, hi
 
 
-def empty_targets(out_size, num_categories=1):
-    t = {"hm": np.zeros((num_categories, out_size, out_size), np.float32),
-         "hm_hp": np.zeros((8, out_size, out_size), np.float32)}
+def empty_targets(out_w, out_h, num_categories=1):
+    t = {"hm": np.zeros((num_categories, out_h, out_w), np.float32),
+         "hm_hp": np.zeros((8, out_h, out_w), np.float32)}
     for name, c in REGRESSION_HEADS.items():
-        t[name] = np.zeros((c, out_size, out_size), np.float32)
-        t[name + "_mask"] = np.zeros((c, out_size, out_size), np.float32)
+        t[name] = np.zeros((c, out_h, out_w), np.float32)
+        t[name + "_mask"] = np.zeros((c, out_h, out_w), np.float32)
     return t
 
 
@@ -86,15 +95,17 @@ def encode_targets(objects, previous_objects, affine_input, input_size, stride=4
     objects / previous_objects: lists of dicts with "id", "keypoints_px" (9 x 2 image
     px), "visible_fraction", "dimensions_m" (w, h, d), optional "category_index".
     affine_input: 2x3 image -> network input (letterbox, possibly with augmentation).
+    input_size: a square side or (width, height), px.
     """
-    out = input_size // stride
-    t = empty_targets(out, num_categories)
+    in_w, in_h = input_width_height(input_size)
+    out_w, out_h = in_w // stride, in_h // stride
+    t = empty_targets(out_w, out_h, num_categories)
     to_cells = affine_input / stride
     previous = {o["id"]: o for o in (previous_objects or [])}
     for obj in objects:
         # 1-2. Corners and their clipped box in cells.
         q = apply_affine(to_cells, np.asarray(obj["keypoints_px"], np.float64)[1:9])
-        lo, hi = object_box_cells(q, out, out)
+        lo, hi = object_box_cells(q, out_w, out_h)
         bw, bh = hi[0] - lo[0], hi[1] - lo[1]
         if bw <= 0 or bh <= 0 or obj.get("visible_fraction", 1.0) < MIN_VISIBLE_FRACTION:
             continue
@@ -114,7 +125,7 @@ def encode_targets(objects, previous_objects, affine_input, input_size, stride=4
         put("hps", (q - np.array([cx, cy])).reshape(-1))
         # 7. Corner heatmaps and offsets for corners inside the head map.
         for i in range(8):
-            if 0 <= q[i, 0] < out and 0 <= q[i, 1] < out:
+            if 0 <= q[i, 0] < out_w and 0 <= q[i, 1] < out_h:
                 fx, fy = int(math.floor(q[i, 0])), int(math.floor(q[i, 1]))
                 draw_gaussian(t["hm_hp"][i], fx, fy, r)
                 put("hp_offset", q[i] - np.array([fx, fy]), fx, fy)
@@ -125,7 +136,7 @@ def encode_targets(objects, previous_objects, affine_input, input_size, stride=4
         prev = previous.get(obj["id"])
         if prev is not None:
             qp = apply_affine(to_cells, np.asarray(prev["keypoints_px"], np.float64)[1:9])
-            plo, phi = object_box_cells(qp, out, out)
+            plo, phi = object_box_cells(qp, out_w, out_h)
             put("tracking", 0.5 * (plo + phi) - np.array([cx, cy]))
             put("tracking_hp", (qp - q).reshape(-1))
     return t
@@ -138,14 +149,16 @@ def main(argv=None):
     p.add_argument("--sequence", required=True, help="sequence folder (annotation.json)")
     p.add_argument("--frame", type=int, required=True, help="frame index")
     p.add_argument("--previous", type=int, default=None, help="previous frame for tracking (default: frame - 1, or frame)")
-    p.add_argument("--input-size", type=int, default=256)
+    p.add_argument("--input-size", type=int, default=256, help="network input width (and height), px")
+    p.add_argument("--input-height", type=int, default=None, help="network input height when not square, px")
     p.add_argument("--out", required=True)
     a = p.parse_args(argv)
     seq = D.load_sequence(a.sequence)
     prev_index = a.previous if a.previous is not None else max(a.frame - 1, 0)
-    affine = letterbox_affine(seq["image_width"], seq["image_height"], a.input_size)
-    t = encode_targets(D.frame_objects(seq, a.frame), D.frame_objects(seq, prev_index), affine, a.input_size)
-    np.savez(a.out, input_size=a.input_size, output_stride=4, frame=a.frame, previous=prev_index,
+    input_px = (a.input_size, a.input_height or a.input_size)
+    affine = letterbox_affine(seq["image_width"], seq["image_height"], input_px)
+    t = encode_targets(D.frame_objects(seq, a.frame), D.frame_objects(seq, prev_index), affine, input_px)
+    np.savez(a.out, input_size=a.input_size, input_height=input_px[1], output_stride=4, frame=a.frame, previous=prev_index,
              affine_input=affine, **t)
     print(f"wrote {a.out}: " + ", ".join(f"{k}{tuple(v.shape)}" for k, v in t.items() if not k.endswith('_mask')))
 

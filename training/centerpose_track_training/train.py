@@ -29,7 +29,10 @@ def parse_args(argv=None):
     p.add_argument("--name", default="centerpose_track_box_tiny256", help="run and model name")
     p.add_argument("--category", default="box")
     p.add_argument("--backbone", default="tiny", choices=sorted(M.PRESETS))
-    p.add_argument("--input-size", type=int, default=256)
+    p.add_argument("--input-size", type=int, default=256, help="network input width (and height), px")
+    p.add_argument("--input-height", type=int, default=None,
+                   help="network input height, px, when it differs from the width (256 x 192: a 4:3 frame fills "
+                        "it with no letterbox rows)")
     p.add_argument("--steps", type=int, default=16000)
     p.add_argument("--resume-from", default=None,
                    help="checkpoint to start from when the run folder has none (default: from scratch)")
@@ -225,7 +228,8 @@ def train(a):
     os.makedirs(out, exist_ok=True)
     ckpt_path = os.path.join(out, "last.pt")
     ensure_data(a)
-    dataset = SequenceDataset(a.data, a.input_size, augment=not a.no_augment, seed=a.seed,
+    input_px = (a.input_size, a.input_height or a.input_size)  # width, height
+    dataset = SequenceDataset(a.data, input_px, augment=not a.no_augment, seed=a.seed,
                               empty_prior_prob=a.empty_prior_prob,
                               prior=PriorNoiseParams(object_shift_sigma_box=a.prior_shift,
                                                      object_scale_sigma=a.prior_scale,
@@ -247,7 +251,7 @@ def train(a):
         step, history = ckpt["step"], unpack_history(ckpt["history"])
         print(f"resumed from {start_from} at step {step}", flush=True)
     print(f"{len(dataset)} samples in {len(dataset.sequences)} sequences, {M.count_parameters(net) / 1e6:.2f} M "
-          f"parameters, input {a.input_size}, batch {a.batch_size}, {a.steps} steps -> {out}", flush=True)
+          f"parameters, input {input_px[0]}x{input_px[1]}, batch {a.batch_size}, {a.steps} steps -> {out}", flush=True)
 
     stop = {"signal": None}
 
@@ -296,7 +300,7 @@ def train(a):
               flush=True)
         return 128 + stop["signal"], net
     if not a.no_export:
-        diffs = E.export_model(net.eval(), a.export_dir, a.name, a.category, a.input_size, threads=a.threads)
+        diffs = E.export_model(net.eval(), a.export_dir, a.name, a.category, input_px, threads=a.threads)
         if max(diffs.values()) > 1e-4:
             print("WARNING: torch vs cv2.dnn parity above 1e-4", flush=True)
             return 1, net

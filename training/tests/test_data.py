@@ -83,6 +83,23 @@ class SequenceDatasetTest(unittest.TestCase):
         kp = np.array(seq["frames"][3]["objects"][0]["keypoints_px"])[1:]
         np.testing.assert_allclose(corners_cells(s), (kp * 0.4 + [0, 8]) / 4, atol=1e-4)
 
+    def test_non_square_sample_has_no_letterbox_rows(self):
+        # 160 x 120 into 64 x 48 (width x height): scale 0.4, no shift; heads 16 x 12.
+        ds = D.SequenceDataset(self.tmp.name, (64, 48), augment=False, empty_prior_prob=0.0)
+        s = ds[3]
+        seq = ds.sequences[0]
+        image = cv2.imread(os.path.join(seq["folder"], seq["frames"][3]["image"]))
+        expected = cv2.warpAffine(image, np.array([[0.4, 0, 0], [0, 0.4, 0]]), (64, 48))
+        np.testing.assert_allclose(s["image"].numpy(), D.normalise(expected), atol=1e-5)
+        self.assertEqual(tuple(s["pre_hm_hp"].shape), (8, 48, 64))
+        self.assertEqual(tuple(s["hm"].shape), (1, 12, 16))
+        kp = np.array(seq["frames"][3]["objects"][0]["keypoints_px"])[1:]
+        np.testing.assert_allclose(corners_cells(s), kp * 0.4 / 4, atol=1e-4)
+        # Augmented, with the mirror: the shapes stay, the mirror is about the width.
+        flip = D.SequenceDataset(self.tmp.name, (64, 48), scale_range=0, shift_frac=0, flip_prob=1.0, colour=0)
+        b = flip[3]
+        np.testing.assert_allclose(b["image"].numpy(), s["image"].numpy()[:, :, ::-1], atol=1e-4)
+
     def test_flip_mirrors_image_and_permutes_corners(self):
         plain = D.SequenceDataset(self.tmp.name, 64, scale_range=0, shift_frac=0, flip_prob=0.0, colour=0)
         flip = D.SequenceDataset(self.tmp.name, 64, scale_range=0, shift_frac=0, flip_prob=1.0, colour=0)

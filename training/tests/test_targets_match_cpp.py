@@ -105,11 +105,11 @@ class TargetsMatchCppTest(unittest.TestCase):
     def tearDownClass(cls):
         cls.tmp.cleanup()
 
-    def encode_both(self, frame, previous):
+    def encode_both(self, frame, previous, input_height=INPUT_SIZE):
         args = ["--sequence", self.seq, "--frame", str(frame), "--previous", str(previous),
-                "--input-size", str(INPUT_SIZE)]
-        npz = os.path.join(self.tmp.name, f"py_{frame}_{previous}.npz")
-        yml = os.path.join(self.tmp.name, f"cpp_{frame}_{previous}.yml")
+                "--input-size", str(INPUT_SIZE), "--input-height", str(input_height)]
+        npz = os.path.join(self.tmp.name, f"py_{frame}_{previous}_{input_height}.npz")
+        yml = os.path.join(self.tmp.name, f"cpp_{frame}_{previous}_{input_height}.yml")
         with contextlib.redirect_stdout(io.StringIO()):
             T.main(args + ["--out", npz])
         subprocess.run([encode_heads_binary()] + args + ["--out", yml], check=True, capture_output=True)
@@ -139,6 +139,14 @@ class TargetsMatchCppTest(unittest.TestCase):
         self.assertEqual(int(cpp["tracking_mask"].sum()), 2)
         self.assertLess(int(cpp["hp_offset_mask"].sum()), 24)
         self.assertEqual(int((cpp["hm"] == 1.0).sum()), 3)
+
+    def test_non_square_input(self):
+        # 320 x 240 into 128 x 96: scale 0.4 with no letterbox rows, heads 32 x 24;
+        # object 2 reaches below the image, so its box is clipped at the last row.
+        py, cpp = self.encode_both(1, 0, input_height=96)
+        self.assertEqual(cpp["hm"].shape, (1, 24, 32))
+        self.assert_heads_match(py, cpp)
+        self.assertEqual(int(cpp["reg_mask"].sum()), 3)
 
     def test_frame_as_its_own_previous(self):
         py, cpp = self.encode_both(0, 0)

@@ -58,6 +58,8 @@ class Pipeline {
 
   // The model's name (its description file's name without extension).
   const std::string& modelName() const;
+  // The network input width x height, px (from the model description).
+  cv::Size inputPx() const;
   // Category names by class id (from the model description).
   const std::vector<std::string>& classNames() const;
   // The detections of the last processed frame (before tracking).
