@@ -1,6 +1,7 @@
 // rostest node: loading the TrackerNodelet (through nodelet::Loader, as the
 // tracker_node executable does) fails, with one fatal message naming the file,
-// when the model is missing or does not match its description; a good model loads.
+// when the model is missing or does not match its description, or naming the
+// parameter when flip_test has no such value; good models (square or not) load.
 #include <gtest/gtest.h>
 
 #include <mutex>
@@ -77,6 +78,26 @@ TEST(BadModelTest, ModelNotMatchingItsDescriptionFailsTheLoad) {
 TEST(BadModelTest, MatchingModelLoads) {
   nodelet::Loader loader(false);
   EXPECT_TRUE(loadTracker(&loader, "/good_model_tracker", kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml"));
+  EXPECT_EQ(loader.listLoadedNodelets().size(), 1u);
+  loader.clear();
+}
+
+TEST(BadModelTest, ABadFlipTestValueFailsTheLoadNamingTheParameter) {
+  nodelet::Loader loader(false);
+  collector.take();
+  ros::NodeHandle("/bad_flip_tracker").setParam("flip_test", "sideways");
+  EXPECT_FALSE(loadTracker(&loader, "/bad_flip_tracker", kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml"));
+  const std::vector<std::string> errors = collector.take();
+  EXPECT_TRUE(anyLineContains(errors, "flip_test must be off, average or alternate, not 'sideways'"))
+      << "no error names the parameter and its value";
+  EXPECT_TRUE(loader.listLoadedNodelets().empty());
+}
+
+// A non-square model (input_width / input_height in its description) loads too.
+TEST(BadModelTest, ANonSquareModelLoads) {
+  nodelet::Loader loader(false);
+  EXPECT_TRUE(
+      loadTracker(&loader, "/wide_model_tracker", kData + "tiny_cpt_wide.onnx", kData + "tiny_cpt_wide.yaml"));
   EXPECT_EQ(loader.listLoadedNodelets().size(), 1u);
   loader.clear();
 }
