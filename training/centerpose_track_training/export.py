@@ -12,7 +12,6 @@ from .data import MEAN_BGR, STD_BGR
 
 DEFAULT_OPSET = 11  # no Clip / TopK in the graph, so 11 is safe for OpenCV DNN 4.6
 UNCERTAINTY_LAMBDA = 0.25
-IMAGE_PAD = tuple(float(v) for v in -MEAN_BGR / STD_BGR)  # a black pixel, normalised (the letterbox border)
 
 
 def strip_identity(onnx_path):
@@ -50,54 +49,15 @@ def strip_identity(onnx_path):
     return removed
 
 
-def unshare_concat_constants(onnx_path):
-    """OpenCV DNN 4.6 makes a layer of each constant a Concat reads, named after
-    it, so one constant read twice (the padding bands above and below, the same
-    for image and pre_img) fails the import: give every such read its own copy."""
-    import onnx
-    graph_model = onnx.load(onnx_path)
-    graph = graph_model.graph
-    initializers = {t.name: t for t in graph.initializer}
-    for node in graph.node:  # Constant nodes count as constants too
-        if node.op_type == "Constant" and node.attribute and node.attribute[0].name == "value":
-            initializers[node.output[0]] = node.attribute[0].t
-    seen = set()
-    copies = 0
-    for node in graph.node:
-        if node.op_type != "Concat":
-            continue
-        for i, name in enumerate(node.input):
-            if name not in initializers:
-                continue
-            if name in seen:
-                copy = onnx.TensorProto()
-                copy.CopyFrom(initializers[name])
-                copy.name = f"{name}_copy{copies}"
-                graph.initializer.append(copy)
-                node.input[i] = copy.name
-                copies += 1
-            else:
-                seen.add(name)
-    onnx.checker.check_model(graph_model)
-    onnx.save(graph_model, onnx_path)
-    return copies
-
-
-def export_wrapper(net, fuse_heads, pad_rows):
-    return M.ExportWrapper(net, fuse_heads=fuse_heads, pad_rows=pad_rows, image_pad=IMAGE_PAD).eval()
-
-
-def export_onnx(net, onnx_path, input_size, opset=DEFAULT_OPSET, pad_rows=0):
-    """Writes the graph with inputs model.INPUT_NAMES and outputs named after the heads
-    (input_size: the graph's; pad_rows: see model.ExportWrapper)."""
-    wrapper = export_wrapper(net, True, pad_rows)
+def export_onnx(net, onnx_path, input_size, opset=DEFAULT_OPSET):
+    """Writes the graph with inputs model.INPUT_NAMES and outputs named after the heads."""
+    wrapper = M.ExportWrapper(net, fuse_heads=True).eval()
     inputs = M.example_inputs(input_size)
     os.makedirs(os.path.dirname(os.path.abspath(onnx_path)), exist_ok=True)
     with torch.no_grad():
         torch.onnx.export(wrapper, inputs, onnx_path, input_names=list(M.INPUT_NAMES),
                           output_names=wrapper.names, opset_version=opset, do_constant_folding=True)
     strip_identity(onnx_path)
-    unshare_concat_constants(onnx_path)
     return onnx_path
 
 
@@ -114,10 +74,10 @@ def cv2_forward(onnx_path, inputs, output_names, threads=2):
     return dict(zip(output_names, outs)), net
 
 
-def parity_check(net, onnx_path, input_size, seed=0, threads=2, pad_rows=0):
+def parity_check(net, onnx_path, input_size, seed=0, threads=2):
     """Max abs difference of every head between torch (the unfused heads, as
-    trained, on the padded input) and cv2.dnn on one random input."""
-    wrapper = export_wrapper(net, False, pad_rows)
+    trained) and cv2.dnn on one random input."""
+    wrapper = M.ExportWrapper(net).eval()
     g = torch.Generator().manual_seed(seed)
     inputs = M.example_inputs(input_size, generator=g)
     with torch.no_grad():
@@ -157,17 +117,17 @@ def description_yaml(name, category, input_size, head_channels, preset=""):
     return "\n".join(lines)
 
 
-def export_model(net, out_dir, name, category, input_size, opset=DEFAULT_OPSET, check=True, threads=2, pad_rows=0):
+def export_model(net, out_dir, name, category, input_size, opset=DEFAULT_OPSET, check=True, threads=2):
     """Writes <out_dir>/<name>.onnx and <out_dir>/<name>.yaml; returns the parity dict (or None)."""
     net = net.eval()
     onnx_path = os.path.join(out_dir, name + ".onnx")
-    export_onnx(net, onnx_path, input_size, opset, pad_rows)
+    export_onnx(net, onnx_path, input_size, opset)
     with open(os.path.join(out_dir, name + ".yaml"), "w") as f:
         f.write(description_yaml(name, category, input_size, net.head_channels,
                                  net.preset if isinstance(net.preset, str) else "custom"))
     if not check:
         return None
-    diffs = parity_check(net, onnx_path, input_size, threads=threads, pad_rows=pad_rows)
+    diffs = parity_check(net, onnx_path, input_size, threads=threads)
     worst = max(diffs.values())
     print(f"parity torch vs cv2.dnn: max abs diff {worst:.3g} "
           + " ".join(f"{k}={v:.2g}" for k, v in diffs.items()))
@@ -192,27 +152,17 @@ def main(argv=None):
     p.add_argument("--input-width", type=int, default=None,
                    help="graph input width, px (default: the training input width)")
     p.add_argument("--input-height", type=int, default=None,
-                   help="graph input height, px (default: the training input height). Below the training "
-                        "height (192 for a square 256: what a 4:3 frame fills) the graph pads the rows back "
-                        "inside and computes the heads on the input's rows only (model.ExportWrapper)")
-    p.add_argument("--no-graph-padding", action="store_true",
-                   help="with a smaller --input-height, run the backbone at that height instead (for a network "
-                        "trained at it: a square-trained one loses accuracy, training/README.md)")
+                   help="graph input height, px (default: the training input height); another shape than "
+                        "the trained one runs, but costs a square-trained network accuracy (training/README.md)")
     a = p.parse_args(argv)
     net, args = load_checkpoint_net(a.checkpoint)
     name = a.name or args.get("name", "centerpose_track")
-    trained = (args["input_size"], args.get("input_height") or args["input_size"])
-    input_size = (a.input_width or trained[0], a.input_height or trained[1])
-    pad_rows = 0
-    if input_size[1] < trained[1] and input_size[0] == trained[0] and not a.no_graph_padding:
-        pad_rows = (trained[1] - input_size[1]) // 2
-        if 2 * pad_rows != trained[1] - input_size[1] or pad_rows % M.OUTPUT_STRIDE:
-            raise SystemExit(f"--input-height: {trained[1]} - height must be a multiple of {2 * M.OUTPUT_STRIDE}")
-    backbone_size = (input_size[0], input_size[1] + 2 * pad_rows)
-    if backbone_size[0] % M.DEEPEST_STRIDE or backbone_size[1] % M.DEEPEST_STRIDE:
-        raise SystemExit(f"the backbone's input must be a multiple of {M.DEEPEST_STRIDE}, got {backbone_size}")
+    trained_height = args.get("input_height") or args["input_size"]
+    input_size = (a.input_width or args["input_size"], a.input_height or trained_height)
+    if input_size[0] % M.DEEPEST_STRIDE or input_size[1] % M.DEEPEST_STRIDE:
+        raise SystemExit(f"input width and height must be multiples of {M.DEEPEST_STRIDE}, got {input_size}")
     diffs = export_model(net, a.out_dir, name, args.get("category", "box"), input_size, a.opset,
-                         threads=a.threads, pad_rows=pad_rows)
+                         threads=a.threads)
     if max(diffs.values()) > 1e-4:
         raise SystemExit("parity check failed (> 1e-4)")
 

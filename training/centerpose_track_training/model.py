@@ -131,69 +131,34 @@ class ExportWrapper(nn.Module):
     compares it with the unfused net), but one large convolution instead of
     eleven small ones: about half the network's time was spent in the eleven
     head convs in OpenCV DNN.
-    Built from the weights at construction: make the wrapper after loading.
+    Built from the weights at construction: make the wrapper after loading."""
 
-    pad_rows > 0 (a multiple of OUTPUT_STRIDE): the graph takes inputs pad_rows
-    shorter at the top and at the bottom than the network was trained at (say
-    256 x 192 for a square 256), pads them back inside the graph (image inputs
-    with image_pad, the normalised black pixel of each channel; priors with 0),
-    so that the backbone sees exactly the square letterboxed input it was
-    trained on, and computes the heads only on the rows of the input: the head
-    map of a 256 x 192 graph is rows 8..55 of the square one, the same values,
-    for a quarter less head work and a quarter smaller tensors around it."""
-
-    def __init__(self, net, fuse_heads=False, pad_rows=0, image_pad=(0.0, 0.0, 0.0)):
+    def __init__(self, net, fuse_heads=False):
         super().__init__()
         self.net = net
         self.names = list(net.head_channels.keys())
         self.fused = None
-        if pad_rows % OUTPUT_STRIDE or pad_rows < 0:
-            raise ValueError(f"pad_rows must be a non-negative multiple of {OUTPUT_STRIDE}, got {pad_rows}")
-        self.pad_rows = pad_rows
-        self.register_buffer("image_pad", torch.tensor(image_pad, dtype=torch.float32).view(1, 3, 1, 1))
         if fuse_heads:
-            # With padding the head conv reads a slice one cell taller at each end
-            # and pads only across: its output rows are exactly the input's rows.
-            self.fused, self.group_width = _fused_heads([net.heads[n] for n in self.names],
-                                                        vertical_padding=0 if pad_rows else 1)
-
-    def _pad(self, image, pre_img, pre_hm, pre_hm_hp):
-        # Concat with constant rows, not Pad: OpenCV DNN 4.6 reads no Pad torch 1.13 writes.
-        # The shapes are fixed (python ints), so the band folds into one constant.
-        def rows(x, value):
-            band = value * torch.ones(1, int(x.shape[1]), self.pad_rows, int(x.shape[3]))
-            return torch.cat([band, x, band], dim=2)
-        zero = torch.zeros(1, 1, 1, 1)
-        return rows(image, self.image_pad), rows(pre_img, self.image_pad), rows(pre_hm, zero), rows(pre_hm_hp, zero)
+            self.fused, self.group_width = _fused_heads([net.heads[n] for n in self.names])
 
     def forward(self, image, pre_img, pre_hm, pre_hm_hp):
-        rows = image.shape[2] // OUTPUT_STRIDE  # head rows of the graph's input
-        top = self.pad_rows // OUTPUT_STRIDE
-        inputs = (image, pre_img, pre_hm, pre_hm_hp)
-        if self.pad_rows:
-            inputs = self._pad(*inputs)
         if self.fused is None:
-            out = self.net(*inputs)
-            if self.pad_rows:
-                out = {n: o[:, :, top:top + rows] for n, o in out.items()}
+            out = self.net(image, pre_img, pre_hm, pre_hm_hp)
         else:
-            y = self.net.features(*inputs)
-            if self.pad_rows:
-                y = y[:, :, top - 1:top + rows + 1]
-            z = self.fused(y)
+            z = self.fused(self.net.features(image, pre_img, pre_hm, pre_hm_hp))
             groups = torch.split(z, self.group_width, dim=1)
             out = {n: g[:, :self.net.head_channels[n]] for n, g in zip(self.names, groups)}
         return tuple(torch.sigmoid(out[n]) if n in HEATMAP_HEADS else out[n] for n in self.names)
 
 
-def _fused_heads(heads, vertical_padding=1):
+def _fused_heads(heads):
     """3x3 conv (every head's filters stacked) + ReLU + grouped 1x1 conv; returns
     it and the output channels per group (head k's outputs lead group k)."""
     cin, mid = heads[0].conv.in_channels, heads[0].conv.out_channels
     assert all(h.conv.in_channels == cin and h.conv.out_channels == mid for h in heads), "heads differ in width"
     width = max(h.out.out_channels for h in heads)
     n = len(heads)
-    conv = nn.Conv2d(cin, n * mid, 3, 1, (vertical_padding, 1))
+    conv = nn.Conv2d(cin, n * mid, 3, 1, 1)
     out = nn.Conv2d(n * mid, n * width, 1, groups=n)
     with torch.no_grad():
         conv.weight.copy_(torch.cat([h.conv.weight for h in heads]))

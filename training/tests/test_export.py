@@ -106,35 +106,7 @@ class ExportTest(unittest.TestCase):
 
 class NonSquareExportTest(unittest.TestCase):
     """The fully convolutional net exported at 64 x 32 (width x height): heads 16 x 8,
-    parity with torch at that shape, and the description says input_width / input_height.
-    And the square-trained net exported at 64 x 48 with the rows padded back inside
-    the graph: its heads are the square net's rows 2..13, computed on 12 rows only."""
-
-    def test_rows_padded_in_the_graph_give_the_square_heads(self):
-        net = randomised_tiny_net()
-        pad = E.IMAGE_PAD
-        with tempfile.TemporaryDirectory() as d:
-            diffs = E.export_model(net, d, "padded", "box", (64, 48), threads=1, pad_rows=8)
-            self.assertLessEqual(max(diffs.values()), 1e-4)
-            g = torch.Generator().manual_seed(5)
-            small = M.example_inputs((64, 48), generator=g)
-            square = []
-            for t in small:  # the same input letterboxed into the square: 8 rows above and below
-                fill = torch.tensor(pad).view(1, 3, 1, 1) if t.shape[1] == 3 else torch.zeros(1, 1, 1, 1)
-                big = fill.expand(1, t.shape[1], 64, 64).clone()
-                big[:, :, 8:56] = t
-                square.append(big)
-            with torch.no_grad():
-                reference = M.ExportWrapper(net).eval()(*square)
-            feeds = {n: t.numpy() for n, t in zip(M.INPUT_NAMES, small)}
-            outs, _ = E.cv2_forward(os.path.join(d, "padded.onnx"), feeds, list(M.HEADS), threads=1)
-            for name, ref in zip(M.HEADS, reference):
-                self.assertEqual(outs[name].shape[2:], (12, 16), name)
-                self.assertLess(float(abs(outs[name] - ref[:, :, 2:14].numpy()).max()), 1e-4, name)
-            # The heads' 3x3 conv reads 14 rows and pads only across.
-            convs = [n for n in onnx.load(os.path.join(d, "padded.onnx")).graph.node if n.op_type == "Conv"]
-            fused = [n for n in convs if any(a.name == "pads" and list(a.ints) == [0, 1, 0, 1] for a in n.attribute)]
-            self.assertEqual(len(fused), 1)
+    parity with torch at that shape, and the description says input_width / input_height."""
 
     def test_non_square_export(self):
         net = randomised_tiny_net()
