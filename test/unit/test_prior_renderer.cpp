@@ -40,42 +40,43 @@ float at(const HeadTensor& t, int c, const Eigen::Vector2d& input_px) {
   return t.at(c, int(std::floor(input_px.y())), int(std::floor(input_px.x())));
 }
 
-}  // namespace
-
-TEST(PriorRendererTest, PeaksAreTrackScoreAndCornerConfidence) {
-  const Letterbox L(640, 480, 512);
-  const Track t = makeTrack(0.83, Eigen::Vector4d(100, 120, 300, 280));
+// One track drawn at the letterbox L: planes of the input's size, the centre
+// blob peaks at the score, each corner blob at its confidence.
+void expectPeaksAreScoreAndConfidence(const Letterbox& L, const Track& t) {
   const PriorHeatmaps prior = PriorRenderer(CoreParams()).render({t}, L);
   ASSERT_EQ(prior.pre_hm.channels, 1);
-  ASSERT_EQ(prior.pre_hm.height, 512);
   ASSERT_EQ(prior.pre_hm_hp.channels, 8);
-  ASSERT_EQ(prior.pre_hm_hp.width, 512);
-  EXPECT_FLOAT_EQ(at(prior.pre_hm, 0, L.imageToInput(t.center_px)), 0.83f);
-  EXPECT_FLOAT_EQ(*std::max_element(prior.pre_hm.data.begin(), prior.pre_hm.data.end()), 0.83f);
+  for (const HeadTensor* plane : {&prior.pre_hm, &prior.pre_hm_hp}) {
+    ASSERT_EQ(plane->height, L.inputHeight());
+    ASSERT_EQ(plane->width, L.inputWidth());
+  }
+  EXPECT_FLOAT_EQ(at(prior.pre_hm, 0, L.imageToInput(t.center_px)), float(t.score));
+  EXPECT_FLOAT_EQ(*std::max_element(prior.pre_hm.data.begin(), prior.pre_hm.data.end()), float(t.score));
+  const int area = L.inputWidth() * L.inputHeight();
   for (int j = 0; j < kNumCorners; ++j) {
     // The pose is not valid: corners come from corner_px.
     EXPECT_FLOAT_EQ(at(prior.pre_hm_hp, j, L.imageToInput(t.corner_px[j])), float(t.corner_confidence[j]));
     const float* plane = prior.pre_hm_hp.channel(j);
-    EXPECT_FLOAT_EQ(*std::max_element(plane, plane + 512 * 512), float(t.corner_confidence[j]));
+    EXPECT_FLOAT_EQ(*std::max_element(plane, plane + area), float(t.corner_confidence[j])) << "corner " << j + 1;
   }
 }
 
-// A non-square input: H x W planes, blobs at the letterbox positions; a corner
-// near the bottom edge of the image lands near the bottom row, not off the plane.
+}  // namespace
+
+TEST(PriorRendererTest, PeaksAreTrackScoreAndCornerConfidence) {
+  expectPeaksAreScoreAndConfidence(Letterbox(640, 480, 512), makeTrack(0.83, Eigen::Vector4d(100, 120, 300, 280)));
+}
+
+// A non-square input (H x W planes); the box reaches the image's bottom edge,
+// so its lower corners land in the last input rows, not off the plane.
 TEST(PriorRendererTest, RendersAtANonSquareInput) {
   const Letterbox L(640, 480, cv::Size(256, 192));
   const Track t = makeTrack(0.9, Eigen::Vector4d(200, 300, 400, 470));
-  const PriorHeatmaps prior = PriorRenderer(CoreParams()).render({t}, L);
-  ASSERT_EQ(prior.pre_hm.height, 192);
-  ASSERT_EQ(prior.pre_hm.width, 256);
-  ASSERT_EQ(prior.pre_hm_hp.height, 192);
-  ASSERT_EQ(prior.pre_hm_hp.width, 256);
-  EXPECT_FLOAT_EQ(at(prior.pre_hm, 0, L.imageToInput(t.center_px)), 0.9f);
-  for (int j = 0; j < kNumCorners; ++j) {
-    const Eigen::Vector2d q = L.imageToInput(t.corner_px[j]);
-    ASSERT_LT(q.y(), 192.0);
-    EXPECT_FLOAT_EQ(at(prior.pre_hm_hp, j, q), float(t.corner_confidence[j])) << "corner " << j + 1;
-  }
+  double lowest_row = 0.0;
+  for (const Eigen::Vector2d& c : t.corner_px) lowest_row = std::max(lowest_row, L.imageToInput(c).y());
+  EXPECT_GT(lowest_row, 185.0);
+  EXPECT_LT(lowest_row, 192.0);
+  expectPeaksAreScoreAndConfidence(L, t);
 }
 
 TEST(PriorRendererTest, RadiusIsTheCornerNetRadiusOfTheBoxInInputPixels) {
