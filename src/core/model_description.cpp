@@ -148,7 +148,8 @@ int ModelDescription::inputChannels(const std::string& input_name) {
 std::string validateModelDescription(const ModelDescription& d) {
   if (d.name.empty()) return "'name' is empty";
   if (d.output_stride <= 0) return "'output_stride' must be > 0, found " + std::to_string(d.output_stride);
-  for (const auto& side : {std::make_pair("input_width", d.input_width), std::make_pair("input_height", d.input_height)}) {
+  const std::pair<const char*, int> sides[] = {{"input_width", d.input_width}, {"input_height", d.input_height}};
+  for (const auto& side : sides) {
     const std::string key = std::string("'") + side.first + "'";
     if (side.second <= 0) return key + " must be > 0, found " + std::to_string(side.second);
     if (side.second % d.output_stride != 0) {

@@ -44,7 +44,8 @@ bool convertToBgr8(const cv::Mat& image, const std::string& encoding, cv::Mat* i
 Preprocessor::Preprocessor(cv::Size input_px, int output_stride, const std::array<double, 3>& mean,
                            const std::array<double, 3>& std, bool rgb)
     : input_px_(input_px), output_stride_(output_stride), rgb_(rgb) {
-  if (input_px.width <= 0 || input_px.height <= 0 || output_stride <= 0) throw std::invalid_argument("Preprocessor: input size and stride must be > 0");
+  if (input_px.width <= 0 || input_px.height <= 0 || output_stride <= 0)
+    throw std::invalid_argument("Preprocessor: input size and stride must be > 0");
   for (int c = 0; c < 3; ++c) {
     if (!(std[c] > 0.0)) throw std::invalid_argument("Preprocessor: std must be > 0");
     // x = (p / 255 - mean) / std = p * gain + offset.
@@ -54,8 +55,8 @@ Preprocessor::Preprocessor(cv::Size input_px, int output_stride, const std::arra
 }
 
 Preprocessor::Preprocessor(const ModelDescription& description)
-    : Preprocessor(cv::Size(description.input_width, description.input_height), description.output_stride, description.mean, description.std,
-                   description.channel_order_rgb) {}
+    : Preprocessor(cv::Size(description.input_width, description.input_height), description.output_stride,
+                   description.mean, description.std, description.channel_order_rgb) {}
 
 const cv::Mat& Preprocessor::run(const cv::Mat& image_bgr) {
   run(image_bgr, &blob_);

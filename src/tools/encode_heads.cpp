@@ -91,7 +91,8 @@ int main(int argc, char** argv) {
     std::cerr << "encode_heads: cannot write " << out_path << "\n";
     return 1;
   }
-  fs << "input_size" << input_size << "input_height" << input_height << "output_stride" << letterbox.outputStride() << "height" << heads.height
+  fs << "input_size" << input_size << "input_height" << input_height << "output_stride" << letterbox.outputStride()
+     << "height" << heads.height
      << "width" << heads.width << "frame" << frame << "previous" << previous;
   for (const auto& kv : heads.tensors) {
     const HeadTensor& t = kv.second;

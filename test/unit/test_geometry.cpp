@@ -78,7 +78,8 @@ TEST(LetterboxTest, HandComputedNonSquareInputs) {
   EXPECT_DOUBLE_EQ(tall.inputPerImagePx(), 0.3);
   EXPECT_TRUE(tall.imageToInput(Eigen::Vector2d(0, 0)).isApprox(Eigen::Vector2d(56, 0)));
   EXPECT_TRUE(tall.imageToInput(Eigen::Vector2d(240, 320)).isApprox(Eigen::Vector2d(128, 96)));
-  EXPECT_TRUE(tall.outputToImage(tall.imageToOutput(Eigen::Vector2d(17.5, 401.25))).isApprox(Eigen::Vector2d(17.5, 401.25)));
+  const Eigen::Vector2d p(17.5, 401.25);
+  EXPECT_TRUE(tall.outputToImage(tall.imageToOutput(p)).isApprox(p));
   const cv::Mat warped = tall.warpToInput(cv::Mat(640, 480, CV_8UC3, cv::Scalar::all(200)));
   EXPECT_EQ(warped.size(), cv::Size(256, 192));
   EXPECT_EQ(warped.at<cv::Vec3b>(96, 10)[0], 0);     // border column

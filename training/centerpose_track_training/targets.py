@@ -158,8 +158,8 @@ def main(argv=None):
     input_px = (a.input_size, a.input_height or a.input_size)
     affine = letterbox_affine(seq["image_width"], seq["image_height"], input_px)
     t = encode_targets(D.frame_objects(seq, a.frame), D.frame_objects(seq, prev_index), affine, input_px)
-    np.savez(a.out, input_size=a.input_size, input_height=input_px[1], output_stride=4, frame=a.frame, previous=prev_index,
-             affine_input=affine, **t)
+    np.savez(a.out, input_size=a.input_size, input_height=input_px[1], output_stride=4, frame=a.frame,
+             previous=prev_index, affine_input=affine, **t)
     print(f"wrote {a.out}: " + ", ".join(f"{k}{tuple(v.shape)}" for k, v in t.items() if not k.endswith('_mask')))
 
 
