@@ -9,6 +9,7 @@ import torch
 
 from . import model as M
 from .data import MEAN_BGR, STD_BGR
+from .targets import input_width_height
 
 DEFAULT_OPSET = 11  # no Clip / TopK in the graph, so 11 is safe for OpenCV DNN 4.6
 UNCERTAINTY_LAMBDA = 0.25
@@ -91,7 +92,7 @@ def description_yaml(name, category, input_size, head_channels, preset=""):
     """The model description read by the C++ loadModelDescription (model_description.h;
     format in docs/model_description.md). The ONNX file is <stem>.onnx beside <stem>.yaml.
     input_size: a square side (written as input_size) or (width, height)."""
-    width, height = M.input_width_height(input_size)  # re-exported from targets
+    width, height = input_width_height(input_size)
     size_lines = ([f"input_size: {width}"] if width == height
                   else [f"input_width: {width}", f"input_height: {height}"])
     def seq(values):
