@@ -1,8 +1,8 @@
 // The letterbox transform of SPEC section 1: one similarity map (uniform scale +
 // shift) that fits the whole image into the network input, centre to centre, as
 // large as fits. For the square input of SPEC 1 the long side fills the input; a
-// non-square input (say 256 x 192 for 4:3 cameras) drops the padding rows a square
-// one would spend on a 4:3 frame. The same map, divided by the output stride,
+// non-square input (256 x 192, for a network trained at it) has no padding rows
+// for a 4:3 frame. The same map, divided by the output stride,
 // takes image pixels to head cells. Points and standard deviations are mapped
 // both ways; a std only scales.
 #pragma once
@@ -26,7 +26,6 @@ class Letterbox {
   int imageHeight() const { return image_height_; }
   int inputWidth() const { return input_px_.width; }
   int inputHeight() const { return input_px_.height; }
-  cv::Size inputPx() const { return input_px_; }
   // Head cells across and down (input / stride, rounded down as the network does).
   int outputWidth() const { return input_px_.width / output_stride_; }
   int outputHeight() const { return input_px_.height / output_stride_; }
