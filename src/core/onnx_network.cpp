@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <future>
 #include <stdexcept>
 
 #include "centerpose_track/core/flip_test.h"
@@ -195,6 +196,19 @@ std::unique_ptr<OnnxNetwork> OnnxNetwork::load(const std::string& onnx_path, con
                                  description_path + ") but the model gives " + blobShape(m));
     }
   }
+  if (options.flip_test == FlipTest::kAverage) {
+    // 4. The mirrored pass's own copy of the net, warmed up here so that the
+    // first frame does not pay for its allocations.
+    try {
+      network->mirror_net_ = cv::dnn::readNetFromONNX(onnx_path);
+      network->mirror_net_.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+      network->mirror_net_.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+      InferenceStats ignored;
+      network->runNetOnce(network->mirror_net_, zeros, &ignored);
+    } catch (const std::exception& e) {  // cv::Exception is one too
+      return fail(onnx_path, std::string("the mirrored pass's copy failed: ") + e.what());
+    }
+  }
   return network;
 }
 
@@ -239,7 +253,7 @@ Heads OnnxNetwork::runNet(const NetworkInputs& in, InferenceStats* stats) {
   checkInputs(in);
   const bool mirror_only = flip_test_ == FlipTest::kAlternate && passes_++ % 2 == 1;
   const bool both = flip_test_ == FlipTest::kAverage;
-  if (!mirror_only && !both) return runNetOnce(in, stats);
+  if (!mirror_only && !both) return runNetOnce(net_, in, stats);
   // The mirrored pass: every input mirrored the same way, the corner priors
   // relabelled, into buffers kept from frame to frame.
   const Clock::time_point start = Clock::now();
@@ -253,17 +267,25 @@ Heads OnnxNetwork::runNet(const NetworkInputs& in, InferenceStats* stats) {
   }
   const double mirror_ms = msSince(start);
   if (mirror_only) {
-    Heads heads = unmirrorHeads(runNetOnce(mirrored, stats));
+    Heads heads = unmirrorHeads(runNetOnce(net_, mirrored, stats));
     stats->copy_ms = msSince(start) - stats->forward_ms;  // mirror, copy, map back
     return heads;
   }
-  Heads heads = runNetOnce(in, stats);
+  // Both passes side by side, each on its own copy of the net: one 256 x 256
+  // pass leaves part of a second core idle, so together they take less than one
+  // after the other (models/README.md: 0.93 of it on 2 cores). If the plain
+  // pass throws, the future's destructor still waits for the mirrored one.
+  const Clock::time_point forward_start = Clock::now();
   InferenceStats second;
-  const Heads heads_mirrored = runNetOnce(mirrored, &second);
+  std::future<Heads> pending =
+      std::async(std::launch::async, [&] { return runNetOnce(mirror_net_, mirrored, &second); });
+  Heads heads = runNetOnce(net_, in, stats);
+  const Heads heads_mirrored = pending.get();
+  const double both_ms = msSince(forward_start);
   const Clock::time_point merge_start = Clock::now();
   averageWithMirrored(&heads, heads_mirrored);
-  stats->forward_ms += second.forward_ms;
-  stats->copy_ms += second.copy_ms + mirror_ms + msSince(merge_start);
+  stats->forward_ms = both_ms - stats->copy_ms;  // wall clock of the two passes
+  stats->copy_ms += mirror_ms + msSince(merge_start);
   stats->nonfinite_count += second.nonfinite_count;
   return heads;
 }
@@ -278,7 +300,7 @@ void OnnxNetwork::checkInputs(const NetworkInputs& in) const {
   }
 }
 
-Heads OnnxNetwork::runNetOnce(const NetworkInputs& in, InferenceStats* stats) {
+Heads OnnxNetwork::runNetOnce(cv::dnn::Net& net, const NetworkInputs& in, InferenceStats* stats) const {
   const cv::Mat& pre_img = in.pre_img.empty() ? in.image : in.pre_img;
   const cv::Mat& pre_hm = in.pre_hm.empty() ? zeros_pre_hm_ : in.pre_hm;
   const cv::Mat& pre_hm_hp = in.pre_hm_hp.empty() ? zeros_pre_hm_hp_ : in.pre_hm_hp;
@@ -286,14 +308,14 @@ Heads OnnxNetwork::runNetOnce(const NetworkInputs& in, InferenceStats* stats) {
   Clock::time_point start = Clock::now();
   std::vector<cv::Mat> outs;
   try {
-    net_.setInput(in.image, input::kImage);
+    net.setInput(in.image, input::kImage);
     if (isTracking()) {
-      net_.setInput(pre_img, input::kPreImg);
-      net_.setInput(pre_hm, input::kPreHm);
-      net_.setInput(pre_hm_hp, input::kPreHmHp);
+      net.setInput(pre_img, input::kPreImg);
+      net.setInput(pre_hm, input::kPreHm);
+      net.setInput(pre_hm_hp, input::kPreHmHp);
     }
     // By name: getUnconnectedOutLayersNames() is sorted, not in ONNX order.
-    net_.forward(outs, output_names_);
+    net.forward(outs, output_names_);
   } catch (const cv::Exception& e) {
     throw std::runtime_error(onnx_path_ + ": forward failed: " + trimmed(e.msg));
   }

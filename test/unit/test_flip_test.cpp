@@ -207,6 +207,31 @@ TEST_P(FlipTestFixture, TheNetworksFlipTestIsMirrorEquivariant) {
 
 INSTANTIATE_TEST_SUITE_P(Fixtures, FlipTestFixture, ::testing::Values("tiny_cpt", "tiny_cpt_wide"));
 
+// Average runs its two passes side by side on two copies of the net: frame after
+// frame (and for different inputs in turn) the result is exactly the plain pass
+// averaged with the mirrored one, run one after the other on a single net.
+TEST(FlipTestTest, AverageIsBothPassesAveragedFrameAfterFrame) {
+  std::string error;
+  auto plain = OnnxNetwork::load(kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml", &error);
+  ASSERT_TRUE(plain) << error;
+  OnnxNetworkOptions options;
+  options.flip_test = FlipTest::kAverage;
+  auto net = OnnxNetwork::load(kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml", &error, options);
+  ASSERT_TRUE(net) << error;
+  NetworkInputs in, in_m;
+  inputsAndMirror(net->description(), &in, &in_m);
+  Heads expected = plain->forward(in), expected_m = plain->forward(in_m);
+  ASSERT_GT(maxDifference(expected, expected_m), 1e-3);
+  averageWithMirrored(&expected, plain->forward(in_m));
+  averageWithMirrored(&expected_m, plain->forward(in));
+  for (int frame = 0; frame < 4; ++frame) {
+    InferenceStats stats;
+    EXPECT_LT(maxDifference(net->forward(in, &stats), expected), 1e-6) << "frame " << frame;
+    EXPECT_GT(stats.forward_ms, 0.0);
+    EXPECT_LT(maxDifference(net->forward(in_m), expected_m), 1e-6) << "frame " << frame;
+  }
+}
+
 // Alternate: even passes are the plain network, odd ones the mirrored pass
 // mapped back; reset() starts again with a plain one.
 TEST(FlipTestTest, AlternateMirrorsEveryOtherPassAndRestartsAtReset) {

@@ -31,7 +31,7 @@ struct OnnxNetworkOptions {
 
 struct InferenceStats {
   double preprocess_ms = 0.0;  // letterbox + normalise
-  double forward_ms = 0.0;     // cv::dnn forward (both passes with the flip test)
+  double forward_ms = 0.0;     // cv::dnn forward (with the flip test: both passes; side by side with kAverage)
   double copy_ms = 0.0;        // outputs -> Heads (+ sigmoid, NaN scrub)
   int nonfinite_count = 0;     // NaN / Inf values replaced in the outputs
 };
@@ -96,13 +96,15 @@ class OnnxNetwork {
   // Runs the net (mirrored, or twice, as the flip test says); on failure throws
   // std::runtime_error with the model's name.
   Heads runNet(const NetworkInputs& inputs, InferenceStats* stats);
-  Heads runNetOnce(const NetworkInputs& inputs, InferenceStats* stats);
+  // One pass of `net`; safe to run on net_ and mirror_net_ at the same time.
+  Heads runNetOnce(cv::dnn::Net& net, const NetworkInputs& inputs, InferenceStats* stats) const;
   // Throws std::invalid_argument naming the input whose blob has the wrong shape.
   void checkInputs(const NetworkInputs& inputs) const;
 
   ModelDescription description_;
   std::string onnx_path_;
   cv::dnn::Net net_;
+  cv::dnn::Net mirror_net_;  // kAverage only: a second copy, so the two passes run side by side
   Preprocessor preprocessor_;
   std::vector<std::string> output_names_;  // requested by name, description order
   cv::Mat current_blob_, previous_blob_;
