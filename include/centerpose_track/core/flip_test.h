@@ -37,7 +37,7 @@ const int* mirroredCornerChannels();
 
 enum class FlipTest {
   kOff,        // one pass per frame
-  kAverage,    // both passes every frame, the heads averaged (twice the time)
+  kAverage,    // both passes every frame (side by side), the heads averaged (~2x the network time)
   kAlternate,  // one pass per frame, every other frame the mirrored one: the
                // tracker's filters average the two over time at no extra cost
 };
