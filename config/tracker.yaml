@@ -8,6 +8,11 @@ image_transport: raw
 # true: the image is rectified; intrinsics come from CameraInfo P and no
 # distortion is applied. false: K and D (plumb_bob / rational_polynomial).
 input_is_rectified: false
+# Frames that may wait while the network runs. 1: only the newest waits, so the
+# output is never stale on a live camera; a larger value answers every frame of
+# a replay that the node cannot keep up with, later (the oldest is dropped when
+# full).
+queue_size: 1
 # Reset every track when an image stamp is older than the previous one
 # (rosbag play --loop, a restarted camera driver). One info message per jump.
 reset_on_time_jump: true

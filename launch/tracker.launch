@@ -21,6 +21,8 @@
   <!-- Fixed frame for ~cuboids_output_frame; empty = the config's (off by default). -->
   <arg name="output_frame" default=""/>
   <arg name="respawn" default="false"/>
+  <!-- Frames that may wait for the network (empty: the config's, 1 = newest only). -->
+  <arg name="queue_size" default=""/>
 
   <arg name="own_manager" value="$(eval manager == '' and not standalone)"/>
   <arg name="manager_name" value="$(arg name)_manager" if="$(eval manager == '')"/>
@@ -37,6 +39,7 @@
     <param if="$(eval model_description != '')" name="model_description" value="$(arg model_description)"/>
     <param if="$(eval category != '')" name="category" value="$(arg category)"/>
     <param if="$(eval output_frame != '')" name="output_frame" value="$(arg output_frame)"/>
+    <param if="$(eval queue_size != '')" name="queue_size" value="$(arg queue_size)"/>
     <remap from="image" to="$(arg camera)/$(arg image)"/>
   </node>
 
@@ -48,6 +51,7 @@
     <param if="$(eval model_description != '')" name="model_description" value="$(arg model_description)"/>
     <param if="$(eval category != '')" name="category" value="$(arg category)"/>
     <param if="$(eval output_frame != '')" name="output_frame" value="$(arg output_frame)"/>
+    <param if="$(eval queue_size != '')" name="queue_size" value="$(arg queue_size)"/>
     <remap from="image" to="$(arg camera)/$(arg image)"/>
   </node>
 </launch>

@@ -58,6 +58,7 @@ bool fail(std::string* error, const std::string& message) {
 bool loadNodeParams(const ros::NodeHandle& pnh, NodeParams* p, std::string* error) {
   read(pnh, "image_transport", &p->image_transport);
   read(pnh, "input_is_rectified", &p->input_is_rectified);
+  read(pnh, "queue_size", &p->queue_size);
   read(pnh, "publish_tf", &p->publish_tf);
   read(pnh, "tf_prefix", &p->tf_prefix);
   read(pnh, "output_frame", &p->output_frame);
@@ -111,6 +112,7 @@ bool loadNodeParams(const ros::NodeHandle& pnh, NodeParams* p, std::string* erro
     p->pipeline.description_path = base + ".yaml";
   }
   if (!(p->object_height_m >= 0.0)) return fail(error, "object_height_m must be >= 0 (0 = up to scale)");
+  if (p->queue_size < 1) return fail(error, "queue_size must be >= 1 (1: only the newest frame waits)");
   if (!(p->tf_timeout_s >= 0.0)) return fail(error, "tf_timeout must be >= 0 s");
   if (!(p->marker_lifetime_s >= 0.0)) return fail(error, "marker_lifetime must be >= 0 s");
   const CoreParams& c = p->pipeline.core;

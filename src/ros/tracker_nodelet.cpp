@@ -1,8 +1,10 @@
 // TrackerNodelet: the ROS surface over the ROS-free Pipeline. Shape of
 // image_proc's nodelets: onInit -> connectCb (lazy subscription) -> imageCb; the
-// callback only fills a one-slot mailbox, a worker thread runs one inference at
-// a time, and frames that arrive while it is busy are dropped and counted.
+// callback only fills a mailbox of ~queue_size frames (1 by default: the newest
+// frame wins), a worker thread runs one inference at a time, and frames pushed
+// out of a full mailbox are dropped and counted.
 #include <condition_variable>
+#include <deque>
 #include <map>
 #include <mutex>
 #include <stdexcept>
@@ -80,15 +82,18 @@ class TrackerNodelet : public nodelet::Nodelet {
 
   void subscribe() {
     image_transport::TransportHints hints(params_.image_transport, ros::TransportHints(), getPrivateNodeHandle());
-    sub_camera_ = it_->subscribeCamera("image", 1, &TrackerNodelet::imageCb, this, hints);
+    sub_camera_ = it_->subscribeCamera("image", uint32_t(params_.queue_size), &TrackerNodelet::imageCb, this, hints);
   }
 
   void imageCb(const sensor_msgs::ImageConstPtr& image, const sensor_msgs::CameraInfoConstPtr& info) {
     diagnostics_.frameReceived();
     std::lock_guard<std::mutex> lock(mailbox_mutex_);
-    // The worker is busy and a frame already waits: the newest frame wins.
-    if (pending_image_) diagnostics_.frameDropped();
-    pending_image_ = image, pending_info_ = info;
+    // The worker is busy and the mailbox full: the oldest waiting frame goes.
+    if (int(pending_.size()) >= params_.queue_size) {
+      pending_.pop_front();
+      diagnostics_.frameDropped();
+    }
+    pending_.emplace_back(image, info);
     mailbox_cv_.notify_one();
   }
 
@@ -98,9 +103,10 @@ class TrackerNodelet : public nodelet::Nodelet {
       sensor_msgs::CameraInfoConstPtr info;
       {
         std::unique_lock<std::mutex> lock(mailbox_mutex_);
-        mailbox_cv_.wait(lock, [this] { return stop_ || pending_image_; });
+        mailbox_cv_.wait(lock, [this] { return stop_ || !pending_.empty(); });
         if (stop_) return;
-        image.swap(pending_image_), info.swap(pending_info_);
+        image = pending_.front().first, info = pending_.front().second;
+        pending_.pop_front();
       }
       try {
         processFrame(image, info);
@@ -156,11 +162,10 @@ class TrackerNodelet : public nodelet::Nodelet {
   ros::Time last_stamp_;
   std::map<std::string, ros::WallTime> last_logged_;
 
-  // One-slot mailbox between imageCb and the worker.
+  // Mailbox between imageCb and the worker, oldest frame first.
   std::mutex mailbox_mutex_;
   std::condition_variable mailbox_cv_;
-  sensor_msgs::ImageConstPtr pending_image_;
-  sensor_msgs::CameraInfoConstPtr pending_info_;
+  std::deque<std::pair<sensor_msgs::ImageConstPtr, sensor_msgs::CameraInfoConstPtr>> pending_;
   bool stop_ = false;
   std::thread worker_;
 };

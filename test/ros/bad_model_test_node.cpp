@@ -1,7 +1,8 @@
 // rostest node: loading the TrackerNodelet (through nodelet::Loader, as the
 // tracker_node executable does) fails, with one fatal message naming the file,
 // when the model is missing or does not match its description, or naming the
-// parameter when flip_test has no such value; good models (square or not) load.
+// parameter when flip_test or queue_size has no such value; good models (square
+// or not) load.
 #include <gtest/gtest.h>
 
 #include <mutex>
@@ -90,6 +91,15 @@ TEST(BadModelTest, ABadFlipTestValueFailsTheLoadNamingTheParameter) {
   const std::vector<std::string> errors = collector.take();
   EXPECT_TRUE(anyLineContains(errors, "flip_test must be off, average or alternate, not 'sideways'"))
       << "no error names the parameter and its value";
+  EXPECT_TRUE(loader.listLoadedNodelets().empty());
+}
+
+TEST(BadModelTest, AQueueSizeBelowOneFailsTheLoadNamingTheParameter) {
+  nodelet::Loader loader(false);
+  collector.take();
+  ros::NodeHandle("/bad_queue_tracker").setParam("queue_size", 0);
+  EXPECT_FALSE(loadTracker(&loader, "/bad_queue_tracker", kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml"));
+  EXPECT_TRUE(anyLineContains(collector.take(), "queue_size must be >= 1")) << "no error names the parameter";
   EXPECT_TRUE(loader.listLoadedNodelets().empty());
 }
 

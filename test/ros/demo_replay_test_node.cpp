@@ -1,8 +1,11 @@
 // rostest node beside a replay of the demo bag (scripts/make_demo_bag.sh)
-// through the tracker: >= 95 % of frames answered, every output stamped with an
-// image stamp, one track id per static object, pose error below stated bounds.
+// through the tracker: >= 95 % of frames answered (the .test queues the frames,
+// so this does not rest on the machine's speed; demo_hz.test checks the rate),
+// every output stamped with an image stamp, one track id per static object,
+// pose error below stated bounds.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <mutex>
 
@@ -42,7 +45,7 @@ TEST(DemoReplayTest, TracksTheDemoBagAgainstItsGroundTruth) {
 
   std::mutex mutex;
   centerpose_track::DemoEvaluation evaluation;
-  ros::WallTime last_image;
+  ros::WallTime last_image, last_output;
   ros::Subscriber s1 = nh.subscribe<sensor_msgs::Image>(image_topic, 50, [&](const sensor_msgs::Image::ConstPtr& m) {
     std::lock_guard<std::mutex> lock(mutex);
     evaluation.addImage(m->header.stamp);
@@ -51,6 +54,7 @@ TEST(DemoReplayTest, TracksTheDemoBagAgainstItsGroundTruth) {
   ros::Subscriber s2 = nh.subscribe<TrackedCuboidArray>(output_topic, 50, [&](const TrackedCuboidArray::ConstPtr& m) {
     std::lock_guard<std::mutex> lock(mutex);
     evaluation.addOutput(*m);
+    last_output = ros::WallTime::now();
   });
   ros::Subscriber s3 = nh.subscribe<TrackedCuboidArray>(gt_topic, 50, [&](const TrackedCuboidArray::ConstPtr& m) {
     std::lock_guard<std::mutex> lock(mutex);
@@ -58,13 +62,16 @@ TEST(DemoReplayTest, TracksTheDemoBagAgainstItsGroundTruth) {
   });
   ros::AsyncSpinner spinner(2);
   spinner.start();
-  // Until the bag has played: the images started and then stopped for idle_s.
+  // Until the bag has played and the tracker has caught up: the images started,
+  // then neither images nor outputs came for idle_s (a queued tracker answers
+  // after the bag's end on a slow machine).
   const ros::WallTime start = ros::WallTime::now();
   for (;;) {
     ros::WallDuration(0.2).sleep();
     std::lock_guard<std::mutex> lock(mutex);
+    const ros::WallTime last = std::max(last_image, last_output);
     if (last_image.isZero() ? (ros::WallTime::now() - start).toSec() > 60.0
-                            : (ros::WallTime::now() - last_image).toSec() > idle_s)
+                            : (ros::WallTime::now() - last).toSec() > idle_s)
       break;
   }
   spinner.stop();

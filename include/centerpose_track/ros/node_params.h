@@ -14,6 +14,7 @@ struct NodeParams {
   // Input.
   std::string image_transport = "raw";
   bool input_is_rectified = false;  // true: intrinsics from P, no distortion
+  int queue_size = 1;               // frames waiting for the worker; when full, the oldest is dropped
   // Outputs.
   bool publish_tf = true;
   std::string tf_prefix;            // tf child frame = <tf_prefix><class>_<track_id>
