@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <string>
 
 #include "centerpose_track/core/cuboid.h"
@@ -71,6 +72,17 @@ void inputsAndMirror(const ModelDescription& d, NetworkInputs* in, NetworkInputs
   in_m->pre_img = mirrorBlob(in->pre_img, pad);
   in_m->pre_hm = mirrorBlob(in->pre_hm);
   in_m->pre_hm_hp = mirrorBlob(in->pre_hm_hp, {{0.f, 0.f, 0.f}}, mirroredCornerChannels());
+}
+
+// The tiny_cpt fixture with this flip-test mode (nullptr, with the error
+// reported as a test failure, if it does not load).
+std::unique_ptr<OnnxNetwork> loadTinyCpt(FlipTest mode) {
+  std::string error;
+  OnnxNetworkOptions options;
+  options.flip_test = mode;
+  auto net = OnnxNetwork::load(kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml", &error, options);
+  EXPECT_TRUE(net) << error;
+  return net;
 }
 
 }  // namespace
@@ -211,13 +223,8 @@ INSTANTIATE_TEST_SUITE_P(Fixtures, FlipTestFixture, ::testing::Values("tiny_cpt"
 // frame (and for different inputs in turn) the result is exactly the plain pass
 // averaged with the mirrored one, run one after the other on a single net.
 TEST(FlipTestTest, AverageIsBothPassesAveragedFrameAfterFrame) {
-  std::string error;
-  auto plain = OnnxNetwork::load(kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml", &error);
-  ASSERT_TRUE(plain) << error;
-  OnnxNetworkOptions options;
-  options.flip_test = FlipTest::kAverage;
-  auto net = OnnxNetwork::load(kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml", &error, options);
-  ASSERT_TRUE(net) << error;
+  const auto plain = loadTinyCpt(FlipTest::kOff), net = loadTinyCpt(FlipTest::kAverage);
+  ASSERT_TRUE(plain && net);
   NetworkInputs in, in_m;
   inputsAndMirror(net->description(), &in, &in_m);
   Heads expected = plain->forward(in), expected_m = plain->forward(in_m);
@@ -235,13 +242,8 @@ TEST(FlipTestTest, AverageIsBothPassesAveragedFrameAfterFrame) {
 // Alternate: even passes are the plain network, odd ones the mirrored pass
 // mapped back; reset() starts again with a plain one.
 TEST(FlipTestTest, AlternateMirrorsEveryOtherPassAndRestartsAtReset) {
-  std::string error;
-  auto plain = OnnxNetwork::load(kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml", &error);
-  ASSERT_TRUE(plain) << error;
-  OnnxNetworkOptions options;
-  options.flip_test = FlipTest::kAlternate;
-  auto net = OnnxNetwork::load(kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml", &error, options);
-  ASSERT_TRUE(net) << error;
+  const auto plain = loadTinyCpt(FlipTest::kOff), net = loadTinyCpt(FlipTest::kAlternate);
+  ASSERT_TRUE(plain && net);
   NetworkInputs in, in_m;
   inputsAndMirror(net->description(), &in, &in_m);
   const Heads direct = plain->forward(in);
