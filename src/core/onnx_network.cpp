@@ -34,6 +34,14 @@ cv::Mat zerosBlob(int channels, cv::Size size) {
   return cv::Mat(4, sizes, CV_32F, cv::Scalar(0));
 }
 
+// The model on OpenCV's own CPU backend (throws cv::Exception if unreadable).
+cv::dnn::Net readCpuNet(const std::string& onnx_path) {
+  cv::dnn::Net net = cv::dnn::readNetFromONNX(onnx_path);
+  net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+  net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+  return net;
+}
+
 std::string blobShape(const cv::Mat& m) {
   std::string s;
   for (int i = 0; i < m.dims; ++i) s += (i ? "x" : "") + std::to_string(m.size[i]);
@@ -151,13 +159,11 @@ std::unique_ptr<OnnxNetwork> OnnxNetwork::load(const std::string& onnx_path, con
   // 2. OpenCV DNN on the CPU.
   if (options.num_threads > 0) cv::setNumThreads(options.num_threads);
   try {
-    network->net_ = cv::dnn::readNetFromONNX(onnx_path);
+    network->net_ = readCpuNet(onnx_path);
   } catch (const cv::Exception& e) {
     return fail(onnx_path, "OpenCV DNN cannot read the model: " + trimmed(e.msg));
   }
   if (network->net_.empty()) return fail(onnx_path, "OpenCV DNN read an empty network");
-  network->net_.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
-  network->net_.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
   network->onnx_path_ = onnx_path;
   for (const auto& output : d.outputs) network->output_names_.push_back(output.first);
   network->preprocessor_ = Preprocessor(d);
@@ -200,9 +206,7 @@ std::unique_ptr<OnnxNetwork> OnnxNetwork::load(const std::string& onnx_path, con
     // 4. The mirrored pass's own copy of the net, warmed up here so that the
     // first frame does not pay for its allocations.
     try {
-      network->mirror_net_ = cv::dnn::readNetFromONNX(onnx_path);
-      network->mirror_net_.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
-      network->mirror_net_.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+      network->mirror_net_ = readCpuNet(onnx_path);
       InferenceStats ignored;
       network->runNetOnce(network->mirror_net_, zeros, &ignored);
     } catch (const std::exception& e) {  // cv::Exception is one too

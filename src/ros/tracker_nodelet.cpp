@@ -9,6 +9,7 @@
 #include <mutex>
 #include <stdexcept>
 #include <thread>
+#include <utility>
 
 #include <cv_bridge/cv_bridge.h>
 #include <diagnostic_updater/diagnostic_updater.h>
@@ -105,7 +106,7 @@ class TrackerNodelet : public nodelet::Nodelet {
         std::unique_lock<std::mutex> lock(mailbox_mutex_);
         mailbox_cv_.wait(lock, [this] { return stop_ || !pending_.empty(); });
         if (stop_) return;
-        image = pending_.front().first, info = pending_.front().second;
+        image = std::move(pending_.front().first), info = std::move(pending_.front().second);
         pending_.pop_front();
       }
       try {
