@@ -13,3 +13,5 @@ heatmaps_activated: 1
 uncertainty_lambda: 0.25
 inputs: [image, pre_img, pre_hm, pre_hm_hp]
 outputs: {hm: 1, wh: 2, hps: 16, reg: 2, hm_hp: 8, hp_offset: 2, scale: 3, tracking: 2, tracking_hp: 16, hps_uncertainty: 16, scale_uncertainty: 3}
+front_model: box_front.onnx
+sparse_heads: [wh, hps, reg, hp_offset, scale, tracking, tracking_hp, hps_uncertainty, scale_uncertainty]

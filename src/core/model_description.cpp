@@ -202,6 +202,21 @@ std::string validateModelDescription(const ModelDescription& d) {
   if (heads.count(head::kHpsUncertainty) != heads.count(head::kScaleUncertainty)) {
     return "heads 'hps_uncertainty' and 'scale_uncertainty' come together: list both or neither";
   }
+
+  // Sparse heads: both keys or neither; listed outputs other than the heatmaps, each once.
+  if (d.front_model.empty() != d.sparse_heads.empty())
+    return "'front_model' and 'sparse_heads' come together: give both or neither";
+  std::set<std::string> sparse;
+  for (const std::string& name : d.sparse_heads) {
+    if (!sparse.insert(name).second) return "sparse head '" + name + "' is listed twice";
+    if (!heads.count(name)) return "sparse head '" + name + "' is not among the outputs";
+    if (name == head::kHm || name == head::kHmHp)
+      return "sparse head '" + name + "' is a heatmap: the front graph emits the heatmaps whole";
+  }
+  if (!d.sparse_heads.empty() && sparse.size() + 2 != heads.size())
+    return "'sparse_heads' must list every output except hm and hm_hp";
+  if (d.front_model.find('/') != std::string::npos)
+    return "'front_model' must be a file name beside the description, found '" + d.front_model + "'";
   return "";
 }
 
@@ -242,6 +257,8 @@ bool loadModelDescription(const std::string& path, ModelDescription* description
   if (read.has("uncertainty_lambda")) d.uncertainty_lambda = read.number("uncertainty_lambda");
   d.inputs = read.names("inputs");
   d.outputs = read.heads("outputs");
+  if (read.has("front_model")) d.front_model = read.text("front_model");
+  if (read.has("sparse_heads")) d.sparse_heads = read.names("sparse_heads");
   if (!read.problem().empty()) return fail(read.problem());
 
   if (architecture == "centerpose_track") {

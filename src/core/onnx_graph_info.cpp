@@ -1,9 +1,12 @@
 // Reads an ONNX model's graph inputs and outputs with a minimal protobuf wire
 // reader (ModelProto.graph = 7; GraphProto.initializer = 5, input = 11,
 // output = 12; ValueInfoProto.name = 1, type = 2; TypeProto.tensor_type = 1;
-// Tensor.shape = 2; TensorShapeProto.dim = 1; Dimension.dim_value = 1).
+// Tensor.shape = 2; TensorShapeProto.dim = 1; Dimension.dim_value = 1;
+// TensorProto.dims = 1, data_type = 2, float_data = 4, name = 8, raw_data = 9).
 #include "centerpose_track/core/onnx_graph_info.h"
 
+#include <algorithm>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <set>
@@ -66,6 +69,15 @@ class WireReader {
   }
 
   std::string str() const { return std::string(reinterpret_cast<const char*>(p_), end_ - p_); }
+  const uint8_t* data() const { return p_; }
+  size_t size() const { return size_t(end_ - p_); }
+  // A fixed 32-bit field (wire type 5).
+  bool fixed32(uint32_t* value) {
+    if (size_t(end_ - p_) < 4) return ok_ = false;
+    *value = uint32_t(p_[0]) | uint32_t(p_[1]) << 8 | uint32_t(p_[2]) << 16 | uint32_t(p_[3]) << 24;
+    p_ += 4;
+    return true;
+  }
 
  private:
   bool advance(size_t n) {
@@ -155,6 +167,52 @@ bool readInitializerName(WireReader tensor, std::string* name) {
   return tensor.ok();
 }
 
+float floatFromBits(uint32_t bits) {
+  float f;
+  std::memcpy(&f, &bits, sizeof f);
+  return f;
+}
+
+// A float32 TensorProto: dims, then raw_data (little-endian) or float_data
+// (packed or not). *type_ok is false for another data type.
+bool readFloatTensor(WireReader tensor, OnnxTensor* out, bool* type_ok) {
+  uint64_t data_type = 1;
+  std::vector<float> raw;
+  uint32_t field, wire;
+  while (tensor.next(&field, &wire)) {
+    WireReader sub(nullptr, nullptr);
+    uint64_t v = 0;
+    uint32_t bits = 0;
+    if (field == 1 && wire == 0) {
+      if (!tensor.varint(&v)) return false;
+      out->dims.push_back(int64_t(v));
+    } else if (field == 1 && wire == 2) {  // packed dims
+      if (!tensor.bytes(&sub)) return false;
+      while (!sub.done())
+        if (sub.varint(&v)) out->dims.push_back(int64_t(v)); else return false;
+    } else if (field == 2 && wire == 0) {
+      if (!tensor.varint(&data_type)) return false;
+    } else if (field == 4 && wire == 5) {
+      if (!tensor.fixed32(&bits)) return false;
+      out->values.push_back(floatFromBits(bits));
+    } else if (field == 4 && wire == 2) {  // packed float_data
+      if (!tensor.bytes(&sub)) return false;
+      while (!sub.done())
+        if (sub.fixed32(&bits)) out->values.push_back(floatFromBits(bits)); else return false;
+    } else if (field == 9 && wire == 2) {
+      if (!tensor.bytes(&sub) || sub.size() % 4 != 0) return false;
+      for (size_t i = 0; i < sub.size(); i += 4)
+        raw.push_back(floatFromBits(uint32_t(sub.data()[i]) | uint32_t(sub.data()[i + 1]) << 8 |
+                                    uint32_t(sub.data()[i + 2]) << 16 | uint32_t(sub.data()[i + 3]) << 24));
+    } else if (!tensor.skip(wire)) {
+      return false;
+    }
+  }
+  *type_ok = data_type == 1;  // TensorProto.FLOAT
+  if (!raw.empty()) out->values = std::move(raw);
+  return tensor.ok();
+}
+
 }  // namespace
 
 const OnnxValueInfo* OnnxGraphInfo::findInput(const std::string& name) const {
@@ -169,7 +227,8 @@ const OnnxValueInfo* OnnxGraphInfo::findOutput(const std::string& name) const {
   return nullptr;
 }
 
-bool readOnnxGraphInfo(const std::string& onnx_path, OnnxGraphInfo* info, std::string* error) {
+bool readOnnxGraphInfo(const std::string& onnx_path, OnnxGraphInfo* info, std::string* error,
+                       const std::vector<std::string>& tensor_names) {
   auto fail = [&](const std::string& why) {
     if (error) *error = onnx_path + ": " + why;
     return false;
@@ -182,6 +241,8 @@ bool readOnnxGraphInfo(const std::string& onnx_path, OnnxGraphInfo* info, std::s
   WireReader model(data.data(), data.data() + data.size());
   std::vector<OnnxValueInfo> inputs, outputs;
   std::set<std::string> initializers;
+  const std::set<std::string> wanted(tensor_names.begin(), tensor_names.end());
+  std::map<std::string, OnnxTensor> tensors;
   bool found_graph = false;
   uint32_t field, wire;
   while (model.next(&field, &wire)) {
@@ -203,6 +264,18 @@ bool readOnnxGraphInfo(const std::string& onnx_path, OnnxGraphInfo* info, std::s
         std::string name;
         if (!graph.bytes(&sub) || !readInitializerName(sub, &name)) return fail("malformed ONNX initializer");
         initializers.insert(name);
+        if (wanted.count(name)) {
+          OnnxTensor tensor;
+          bool type_ok = false;
+          if (!readFloatTensor(sub, &tensor, &type_ok)) return fail("malformed ONNX initializer '" + name + "'");
+          if (!type_ok) return fail("initializer '" + name + "' is not float32");
+          size_t count = 1;
+          for (int64_t d : tensor.dims) count *= size_t(std::max<int64_t>(d, 0));
+          if (count != tensor.values.size())
+            return fail("initializer '" + name + "' holds " + std::to_string(tensor.values.size()) +
+                        " values for shape " + shapeToString(tensor.dims));
+          tensors[name] = std::move(tensor);
+        }
       } else if (!graph.skip(w)) {
         return fail("malformed ONNX graph");
       }
@@ -216,6 +289,7 @@ bool readOnnxGraphInfo(const std::string& onnx_path, OnnxGraphInfo* info, std::s
   for (const OnnxValueInfo& v : inputs)
     if (!initializers.count(v.name)) info->inputs.push_back(v);
   info->outputs = outputs;
+  info->tensors = std::move(tensors);
   return true;
 }
 

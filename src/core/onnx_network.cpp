@@ -29,6 +29,9 @@ std::string trimmed(const std::string& s) {
 
 bool isHeatmap(const std::string& name) { return name == head::kHm || name == head::kHmHp; }
 
+// The front graph's output that the sparse heads read (docs/model_description.md).
+constexpr const char* kFeatures = "features";
+
 cv::Mat zerosBlob(int channels, cv::Size size) {
   const int sizes[4] = {1, channels, size.height, size.width};
   return cv::Mat(4, sizes, CV_32F, cv::Scalar(0));
@@ -70,8 +73,10 @@ void checkBlob(const cv::Mat& m, int channels, cv::Size size, const char* what) 
   }
 }
 
-// Inputs and outputs of the graph against the description (names, shapes).
-std::string checkGraph(const OnnxGraphInfo& graph, const ModelDescription& d) {
+// Inputs and outputs of the graph against the description (names, shapes):
+// every one of `outputs` must be a graph output.
+std::string checkGraph(const OnnxGraphInfo& graph, const ModelDescription& d,
+                       const std::vector<std::pair<std::string, int>>& outputs) {
   for (const std::string& name : d.inputs) {
     const OnnxValueInfo* in = graph.findInput(name);
     if (!in) {
@@ -95,7 +100,7 @@ std::string checkGraph(const OnnxGraphInfo& graph, const ModelDescription& d) {
              architectureName(d.architecture) + " model takes only the inputs listed there)";
     }
   }
-  for (const auto& output : d.outputs) {
+  for (const auto& output : outputs) {
     if (!graph.findOutput(output.first)) {
       std::string found;
       for (const OnnxValueInfo& v : graph.outputs) found += (found.empty() ? "" : ", ") + v.name;
@@ -103,6 +108,12 @@ std::string checkGraph(const OnnxGraphInfo& graph, const ModelDescription& d) {
     }
   }
   return "";
+}
+
+// The directory part of a path, with its slash ("" for a bare file name).
+std::string directoryOf(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
 }
 
 }  // namespace
@@ -153,19 +164,42 @@ std::unique_ptr<OnnxNetwork> OnnxNetwork::load(const std::string& onnx_path, con
     if (error) *error = why;
     return nullptr;
   }
-  why = checkGraph(graph, d);
+  why = checkGraph(graph, d, d.outputs);
   if (!why.empty()) return fail(onnx_path, why + " [description: " + description_path + "]");
+  // The front graph instead, when the description has one and it is wanted:
+  // its inputs as the model's, hm / hm_hp / features out, the sparse weights.
+  std::string net_path = onnx_path;
+  std::vector<std::pair<std::string, int>> outputs = d.outputs;
+  if (options.sparse_heads && d.hasSparseHeads()) {
+    net_path = directoryOf(description_path) + d.front_model;
+    OnnxGraphInfo front;
+    if (!std::ifstream(net_path, std::ios::binary).good())
+      return fail(net_path, "cannot open the front graph that " + description_path + " names");
+    if (!readOnnxGraphInfo(net_path, &front, &why, SparseHeads::tensorNames())) {
+      if (error) *error = why;
+      return nullptr;
+    }
+    why = network->sparse_.load(front, d);
+    if (!why.empty()) return fail(net_path, why + " [description: " + description_path + "]");
+    outputs = {{head::kHm, d.channels(head::kHm)},
+               {head::kHmHp, d.channels(head::kHmHp)},
+               {kFeatures, network->sparse_.featureChannels()}};
+    why = checkGraph(front, d, outputs);
+    if (!why.empty()) return fail(net_path, why + " [description: " + description_path + "]");
+    network->sparse_cells_ = options.sparse_cells;
+  }
 
   // 2. OpenCV DNN on the CPU.
   if (options.num_threads > 0) cv::setNumThreads(options.num_threads);
   try {
-    network->net_ = readCpuNet(onnx_path);
+    network->net_ = readCpuNet(net_path);
   } catch (const cv::Exception& e) {
-    return fail(onnx_path, "OpenCV DNN cannot read the model: " + trimmed(e.msg));
+    return fail(net_path, "OpenCV DNN cannot read the model: " + trimmed(e.msg));
   }
-  if (network->net_.empty()) return fail(onnx_path, "OpenCV DNN read an empty network");
-  network->onnx_path_ = onnx_path;
-  for (const auto& output : d.outputs) network->output_names_.push_back(output.first);
+  if (network->net_.empty()) return fail(net_path, "OpenCV DNN read an empty network");
+  network->onnx_path_ = net_path;
+  network->outputs_ = outputs;
+  for (const auto& output : outputs) network->output_names_.push_back(output.first);
   network->preprocessor_ = Preprocessor(d);
   network->flip_test_ = options.flip_test;
   for (int c = 0; c < 3; ++c) network->image_pad_[c] = float(-d.mean[c] / d.std[c]);
@@ -186,18 +220,18 @@ std::unique_ptr<OnnxNetwork> OnnxNetwork::load(const std::string& onnx_path, con
     }
     network->net_.forward(outs, network->output_names_);
   } catch (const cv::Exception& e) {
-    return fail(onnx_path, "forward pass on zeros failed: " + trimmed(e.msg));
+    return fail(net_path, "forward pass on zeros failed: " + trimmed(e.msg));
   }
-  if (outs.size() != d.outputs.size()) {
-    return fail(onnx_path, "OpenCV DNN returned " + std::to_string(outs.size()) + " outputs for " +
-                               std::to_string(d.outputs.size()) + " requested");
+  if (outs.size() != outputs.size()) {
+    return fail(net_path, "OpenCV DNN returned " + std::to_string(outs.size()) + " outputs for " +
+                              std::to_string(outputs.size()) + " requested");
   }
   const int rows = d.outputHeight(), cols = d.outputWidth();
   for (size_t i = 0; i < outs.size(); ++i) {
     const cv::Mat& m = outs[i];
-    const int channels = d.outputs[i].second;
+    const int channels = outputs[i].second;
     if (m.dims != 4 || m.size[0] != 1 || m.size[1] != channels || m.size[2] != rows || m.size[3] != cols) {
-      return fail(onnx_path, "output '" + d.outputs[i].first + "' should be 1x" + std::to_string(channels) + "x" +
+      return fail(net_path, "output '" + outputs[i].first + "' should be 1x" + std::to_string(channels) + "x" +
                                  std::to_string(rows) + "x" + std::to_string(cols) + " (description " +
                                  description_path + ") but the model gives " + blobShape(m));
     }
@@ -206,11 +240,11 @@ std::unique_ptr<OnnxNetwork> OnnxNetwork::load(const std::string& onnx_path, con
     // 4. The mirrored pass's own copy of the net, warmed up here so that the
     // first frame does not pay for its allocations.
     try {
-      network->mirror_net_ = readCpuNet(onnx_path);
+      network->mirror_net_ = readCpuNet(net_path);
       InferenceStats ignored;
       network->runNetOnce(network->mirror_net_, zeros, &ignored);
     } catch (const std::exception& e) {  // cv::Exception is one too
-      return fail(onnx_path, std::string("the mirrored pass's copy failed: ") + e.what());
+      return fail(net_path, std::string("the mirrored pass's copy failed: ") + e.what());
     }
   }
   return network;
@@ -257,7 +291,21 @@ Heads OnnxNetwork::runNet(const NetworkInputs& in, InferenceStats* stats) {
   checkInputs(in);
   const bool mirror_only = flip_test_ == FlipTest::kAlternate && passes_++ % 2 == 1;
   const bool both = flip_test_ == FlipTest::kAverage;
-  if (!mirror_only && !both) return runNetOnce(net_, in, stats);
+  const bool sparse = usesSparseHeads();
+  cv::Mat features, features_mirrored;
+  // The sparse heads of one pass, at the cells its own heatmaps mark.
+  auto completeOnePass = [&](Heads* heads, const cv::Mat& f) {
+    const Clock::time_point t = Clock::now();
+    cell_mask_.assign(cell_mask_.size(), kCellNone);
+    SparseHeads::markCells(*heads, sparse_cells_, false, &cell_mask_);
+    sparse_.evaluate(f, cell_mask_, false, heads);
+    stats->copy_ms += msSince(t);
+  };
+  if (!mirror_only && !both) {
+    Heads heads = runNetOnce(net_, in, stats, sparse ? &features : nullptr);
+    if (sparse) completeOnePass(&heads, features);
+    return heads;
+  }
   // The mirrored pass: every input mirrored the same way, the corner priors
   // relabelled, into buffers kept from frame to frame.
   const Clock::time_point start = Clock::now();
@@ -271,8 +319,10 @@ Heads OnnxNetwork::runNet(const NetworkInputs& in, InferenceStats* stats) {
   }
   const double mirror_ms = msSince(start);
   if (mirror_only) {
-    Heads heads = unmirrorHeads(runNetOnce(net_, mirrored, stats));
-    stats->copy_ms = msSince(start) - stats->forward_ms;  // mirror, copy, map back
+    Heads heads_mirrored = runNetOnce(net_, mirrored, stats, sparse ? &features : nullptr);
+    if (sparse) completeOnePass(&heads_mirrored, features);
+    Heads heads = unmirrorHeads(heads_mirrored);
+    stats->copy_ms = msSince(start) - stats->forward_ms;  // mirror, copy, sparse heads, map back
     return heads;
   }
   // Both passes side by side, each on its own copy of the net: one 256 x 256
@@ -281,12 +331,22 @@ Heads OnnxNetwork::runNet(const NetworkInputs& in, InferenceStats* stats) {
   // pass throws, the future's destructor still waits for the mirrored one.
   const Clock::time_point forward_start = Clock::now();
   InferenceStats second;
-  std::future<Heads> pending =
-      std::async(std::launch::async, [&] { return runNetOnce(mirror_net_, mirrored, &second); });
-  Heads heads = runNetOnce(net_, in, stats);
-  const Heads heads_mirrored = pending.get();
+  std::future<Heads> pending = std::async(std::launch::async, [&] {
+    return runNetOnce(mirror_net_, mirrored, &second, sparse ? &features_mirrored : nullptr);
+  });
+  Heads heads = runNetOnce(net_, in, stats, sparse ? &features : nullptr);
+  Heads heads_mirrored = pending.get();
   const double both_ms = msSince(forward_start);
   const Clock::time_point merge_start = Clock::now();
+  if (sparse) {
+    // Both passes at one set of cells: where either pass's heatmaps pass the
+    // thresholds, which holds wherever their average does.
+    cell_mask_.assign(cell_mask_.size(), kCellNone);
+    SparseHeads::markCells(heads, sparse_cells_, false, &cell_mask_);
+    SparseHeads::markCells(heads_mirrored, sparse_cells_, true, &cell_mask_);
+    sparse_.evaluate(features, cell_mask_, false, &heads);
+    sparse_.evaluate(features_mirrored, cell_mask_, true, &heads_mirrored);
+  }
   averageWithMirrored(&heads, heads_mirrored);
   stats->forward_ms = both_ms - stats->copy_ms;  // wall clock of the two passes
   stats->copy_ms += mirror_ms + msSince(merge_start);
@@ -304,7 +364,8 @@ void OnnxNetwork::checkInputs(const NetworkInputs& in) const {
   }
 }
 
-Heads OnnxNetwork::runNetOnce(cv::dnn::Net& net, const NetworkInputs& in, InferenceStats* stats) const {
+Heads OnnxNetwork::runNetOnce(cv::dnn::Net& net, const NetworkInputs& in, InferenceStats* stats,
+                              cv::Mat* features) const {
   const cv::Mat& pre_img = in.pre_img.empty() ? in.image : in.pre_img;
   const cv::Mat& pre_hm = in.pre_hm.empty() ? zeros_pre_hm_ : in.pre_hm;
   const cv::Mat& pre_hm_hp = in.pre_hm_hp.empty() ? zeros_pre_hm_hp_ : in.pre_hm_hp;
@@ -332,10 +393,18 @@ Heads OnnxNetwork::runNetOnce(cv::dnn::Net& net, const NetworkInputs& in, Infere
   stats->nonfinite_count = 0;
   for (size_t i = 0; i < output_names_.size(); ++i) {
     const std::string& name = output_names_[i];
-    const int channels = description_.outputs[i].second;
-    const cv::Mat& m = outs.at(i);
+    const int channels = outputs_[i].second;
+    cv::Mat& m = outs.at(i);
     if (m.total() != size_t(channels) * heads.height * heads.width || m.type() != CV_32F) {
       throw std::runtime_error(onnx_path_ + ": output '" + name + "' came out as " + blobShape(m));
+    }
+    if (name == kFeatures) {
+      // Kept as it is (the sparse heads read it next); NaN counted and zeroed.
+      if (!features) continue;
+      if (!m.isContinuous()) m = m.clone();
+      stats->nonfinite_count += scrubNonFinite(m.ptr<float>(), m.total(), 0.0f);
+      *features = m;
+      continue;
     }
     HeadTensor& t = heads.add(name, channels);
     if (m.isContinuous()) {

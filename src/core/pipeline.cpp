@@ -40,6 +40,8 @@ std::unique_ptr<Pipeline> Pipeline::create(const PipelineConfig& config, std::st
   std::string why;
   OnnxNetworkOptions options;  // threads: the caller's cv::setNumThreads
   options.flip_test = config.flip_test;
+  options.sparse_heads = config.sparse_heads;
+  options.sparse_cells = sparseCellThresholds(config.core);
   std::unique_ptr<OnnxNetwork> network = OnnxNetwork::load(config.model_path, description, &why, options);
   if (!network) {
     if (error) *error = why;

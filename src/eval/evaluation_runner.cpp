@@ -230,6 +230,8 @@ std::unique_ptr<EvalNetwork> makeEvalNetwork(const EvaluationOptions& options, s
   OnnxNetworkOptions onnx_options;
   onnx_options.num_threads = options.num_threads;
   onnx_options.flip_test = options.flip_test;
+  onnx_options.sparse_heads = options.sparse_heads;
+  onnx_options.sparse_cells = sparseCellThresholds(options.core);
   std::unique_ptr<OnnxNetwork> network = OnnxNetwork::load(options.model_path, description, error, onnx_options);
   if (!network) return nullptr;
   return std::make_unique<OnnxEvalNetwork>(std::move(network), options);

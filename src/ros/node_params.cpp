@@ -66,6 +66,7 @@ bool loadNodeParams(const ros::NodeHandle& pnh, NodeParams* p, std::string* erro
   read(pnh, "marker_lifetime", &p->marker_lifetime_s);
   read(pnh, "reset_on_time_jump", &p->reset_on_time_jump);
   read(pnh, "use_prior_heatmaps", &p->pipeline.use_prior_heatmaps);
+  read(pnh, "sparse_heads", &p->pipeline.sparse_heads);
   // YAML 1.1 reads a bare off / on as a boolean: accept it (on = average).
   std::string flip_test = flipTestName(p->pipeline.flip_test);
   bool flip_test_bool = false;

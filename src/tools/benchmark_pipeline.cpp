@@ -25,6 +25,7 @@ void usage() {
                "  --runs N           passes over the sequence (default 5)\n"
                "  --threads T        OpenCV threads (default 1)\n"
                "  --flip-test MODE   ONNX: off, average or alternate (default off)\n"
+               "  --sparse-heads 0|1 ONNX with a front graph: sparse heads (default 1) or the whole graph\n"
                "  --max-frames F     frames per pass (default all)\n"
                "  --warmup F         untimed frames before the first pass (default 3)\n"
                "  --mode M           full (prior heatmaps + tracker, default) or frame_by_frame\n"
@@ -75,6 +76,7 @@ int main(int argc, char** argv) {
       else if (a == "--runs") runs = std::max(1, std::stoi(value()));
       else if (a == "--threads") options.num_threads = std::stoi(value());
       else if (a == "--flip-test") options.flip_test = flipTestFromName(value());
+      else if (a == "--sparse-heads") options.sparse_heads = std::stoi(value()) != 0;
       else if (a == "--max-frames") options.max_frames = std::stoi(value());
       else if (a == "--warmup") warmup = std::max(0, std::stoi(value()));
       else if (a == "--mode") mode = value();

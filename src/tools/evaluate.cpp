@@ -30,6 +30,8 @@ void usage() {
          "  --threads N           OpenCV threads for the ONNX network (default: OpenCV's)\n"
          "  --flip-test MODE      off, average (both passes, heads averaged) or alternate\n"
          "                        (every other frame mirrored; default off)\n"
+         "  --sparse-heads 0|1    with a model that has a front graph: the heads other than the\n"
+         "                        heatmaps only at the cells the decoder reads (default 1; same values)\n"
          "  --tables LIST         1, 2 or 1,2 (default 1,2)\n"
          "  --rows LIST           only these row keys (frame_by_frame, filtering, prior_no_filter,\n"
          "                        full, init_gt, init_noisy_gt, init_detection, init_none)\n"
@@ -122,6 +124,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--description") r.description_path = value();
     else if (a == "--threads") r.num_threads = std::stoi(value());
     else if (a == "--flip-test") r.flip_test = flipTestFromName(value());
+    else if (a == "--sparse-heads") r.sparse_heads = std::stoi(value()) != 0;
     else if (a == "--tables") o->tables = splitList(value());
     else if (a == "--rows") o->rows = splitList(value());
     else if (a == "--out-dir") o->out_dir = value();

@@ -4,9 +4,11 @@
 // NaN scrub, and a load-and-run of every shipped models/*.onnx.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include <opencv2/core.hpp>
@@ -489,6 +491,17 @@ TEST(ShippedModelTest, EveryShippedModelLoadsAndRuns) {
     for (const auto& entry : fs::directory_iterator(models))
       if (entry.path().extension() == ".onnx") onnx_files.push_back(entry.path());
   }
+  // A front graph (ModelDescription::front_model) is part of the model whose
+  // description names it, not a model of its own.
+  std::set<fs::path> fronts;
+  for (const fs::path& onnx : onnx_files) {
+    ModelDescription d;
+    if (loadModelDescription(OnnxNetwork::descriptionPathFor(onnx.string()), &d, nullptr) && d.hasSparseHeads())
+      fronts.insert(models / d.front_model);
+  }
+  onnx_files.erase(std::remove_if(onnx_files.begin(), onnx_files.end(),
+                                  [&](const fs::path& p) { return fronts.count(p) > 0; }),
+                   onnx_files.end());
   if (onnx_files.empty()) GTEST_SKIP() << "no models/*.onnx shipped yet";
   for (const fs::path& onnx : onnx_files) {
     SCOPED_TRACE(onnx.string());
@@ -497,6 +510,7 @@ TEST(ShippedModelTest, EveryShippedModelLoadsAndRuns) {
     std::string error;
     auto net = OnnxNetwork::load(onnx.string(), yaml, &error);
     ASSERT_TRUE(net) << error;
+    EXPECT_EQ(net->usesSparseHeads(), net->description().hasSparseHeads());
     const cv::Size s = net->inputPx();
     PriorHeatmaps prior{HeadTensor(1, s.height, s.width), HeadTensor(8, s.height, s.width)};
     for (int frame = 0; frame < 2; ++frame) {
@@ -506,6 +520,7 @@ TEST(ShippedModelTest, EveryShippedModelLoadsAndRuns) {
       EXPECT_EQ(heads.tensors.size(), net->description().outputs.size());
       EXPECT_EQ(heads.height, s.height / net->description().output_stride);
       EXPECT_EQ(heads.width, s.width / net->description().output_stride);
+      // With sparse heads, the others hold NaN where the decoder never reads.
       for (const char* name : {head::kHm, head::kHmHp}) {
         for (float p : heads.get(name).data) {
           ASSERT_GE(p, 0.f) << name;

@@ -1,6 +1,11 @@
 """ONNX export of the CenterPoseTrack network for OpenCV DNN 4.6 (SPEC section 1)
 plus the model description file (models/<name>.yaml, read by cv::FileStorage)
-and a torch vs cv2.dnn parity check on one random input."""
+and a torch vs cv2.dnn parity check on one random input.
+
+Besides <name>.onnx (every head, dense) it writes <name>_front.onnx: the dense
+heatmaps and the decoder features only, with the weights of the other
+("sparse") heads as unused initializers, so that a caller can evaluate those
+heads at the few cells the heatmaps select instead of at every cell."""
 import argparse
 import os
 
@@ -13,6 +18,14 @@ from .targets import input_width_height
 
 DEFAULT_OPSET = 11  # no Clip / TopK in the graph, so 11 is safe for OpenCV DNN 4.6
 UNCERTAINTY_LAMBDA = 0.25
+FRONT_SUFFIX = "_front"
+FRONT_FEATURES = "features"  # the front graph's last output: the map every head reads
+SPARSE_HIDDEN_WEIGHT = "sparse_heads.hidden.weight"  # [K*M, C, 3, 3]
+SPARSE_HIDDEN_BIAS = "sparse_heads.hidden.bias"  # [K*M]
+SPARSE_OUT_WEIGHT = "sparse_heads.out.weight"  # [K*G, M], rows j >= c_k of head k zero
+SPARSE_OUT_BIAS = "sparse_heads.out.bias"  # [K*G]
+SPARSE_INITIALIZERS = (SPARSE_HIDDEN_WEIGHT, SPARSE_HIDDEN_BIAS, SPARSE_OUT_WEIGHT, SPARSE_OUT_BIAS)
+SPARSE_PARITY_CELLS = 64
 
 
 def strip_identity(onnx_path):
@@ -62,6 +75,104 @@ def export_onnx(net, onnx_path, input_size, opset=DEFAULT_OPSET):
     return onnx_path
 
 
+class FrontWrapper(torch.nn.Module):
+    """The front graph: (hm, hm_hp) with the sigmoid, fused like ExportWrapper's
+    heads, and the features they read, for the sparse heads evaluated elsewhere."""
+
+    def __init__(self, net):
+        super().__init__()
+        self.net = net
+        self.heatmaps = [n for n in net.head_channels if n in M.HEATMAP_HEADS]
+        self.names = self.heatmaps + [FRONT_FEATURES]
+        self.fused, self.group_width = M._fused_heads([net.heads[n] for n in self.heatmaps])
+
+    def forward(self, image, pre_img, pre_hm, pre_hm_hp):
+        features = self.net.features(image, pre_img, pre_hm, pre_hm_hp)
+        groups = torch.split(self.fused(features), self.group_width, dim=1)
+        maps = [torch.sigmoid(g[:, :self.net.head_channels[n]]) for n, g in zip(self.heatmaps, groups)]
+        return (*maps, features)
+
+
+def sparse_head_names(net):
+    """Every head but the heatmaps, in HEADS order: the heads the front graph leaves out."""
+    return [n for n in net.head_channels if n not in M.HEATMAP_HEADS]
+
+
+def sparse_head_arrays(net):
+    """The sparse heads' weights as the four float32 arrays of SPARSE_INITIALIZERS.
+    _fused_heads already stacks the 3x3 filters and zero-pads each head's 1x1
+    rows to the widest head (G); its grouped 1x1 weight [K*G, M, 1, 1] is the
+    2-D [K*G, M] matrix once the 1x1 kernel axes are dropped."""
+    fused, _ = M._fused_heads([net.heads[n] for n in sparse_head_names(net)])
+    hidden, out = fused[0], fused[2]
+    arrays = (hidden.weight, hidden.bias, out.weight.reshape(out.out_channels, -1), out.bias)
+    return dict(zip(SPARSE_INITIALIZERS, (a.detach().numpy().astype(np.float32) for a in arrays)))
+
+
+def add_unused_initializers(onnx_path, arrays):
+    """Appends named constants that no node reads (cv2.dnn and the checker accept them)."""
+    import onnx
+    from onnx import numpy_helper
+    graph_model = onnx.load(onnx_path)
+    graph = graph_model.graph
+    taken = {i.name for i in graph.initializer} | {n for node in graph.node for n in node.output}
+    assert not taken & set(arrays), f"initializer names already used: {taken & set(arrays)}"
+    graph.initializer.extend(numpy_helper.from_array(a, name) for name, a in arrays.items())
+    onnx.checker.check_model(graph_model)
+    onnx.save(graph_model, onnx_path)
+
+
+def export_front_onnx(net, onnx_path, input_size, opset=DEFAULT_OPSET):
+    """Writes the front graph (inputs model.INPUT_NAMES; outputs hm, hm_hp, features)
+    with the sparse heads' weights as SPARSE_INITIALIZERS."""
+    wrapper = FrontWrapper(net).eval()
+    inputs = M.example_inputs(input_size)
+    os.makedirs(os.path.dirname(os.path.abspath(onnx_path)), exist_ok=True)
+    with torch.no_grad():
+        torch.onnx.export(wrapper, inputs, onnx_path, input_names=list(M.INPUT_NAMES),
+                          output_names=wrapper.names, opset_version=opset, do_constant_folding=True)
+    strip_identity(onnx_path)
+    add_unused_initializers(onnx_path, sparse_head_arrays(net))
+    return onnx_path
+
+
+def read_sparse_heads(onnx_path):
+    """The SPARSE_INITIALIZERS arrays as stored in the front graph."""
+    import onnx
+    from onnx import numpy_helper
+    stored = {i.name: i for i in onnx.load(onnx_path).graph.initializer}
+    return {name: numpy_helper.to_array(stored[name]) for name in SPARSE_INITIALIZERS}
+
+
+def sparse_heads_at(arrays, features, cells, head_channels):
+    """The sparse heads at the given cells, from the SPARSE_INITIALIZERS arrays.
+    features: C x H x W (the front graph's output, batch dropped); cells: (y, x)
+    pairs in feature cells; head_channels: ordered head -> c_k of the K heads.
+    Returns head -> N x c_k (float64). Zero padding: the heads are 3x3 pad-1 convs."""
+    w_hidden, b_hidden = arrays[SPARSE_HIDDEN_WEIGHT], arrays[SPARSE_HIDDEN_BIAS]
+    w_out, b_out = arrays[SPARSE_OUT_WEIGHT], arrays[SPARSE_OUT_BIAS]
+    k_heads, mid = len(head_channels), w_hidden.shape[0] // len(head_channels)
+    group = w_out.shape[0] // k_heads
+    padded = np.pad(features.astype(np.float64), ((0, 0), (1, 1), (1, 1)))
+    patches = np.stack([padded[:, y:y + 3, x:x + 3] for y, x in cells])  # N x C x 3 x 3
+    hidden = np.maximum(np.einsum("nchw,mchw->nm", patches, w_hidden) + b_hidden, 0.0)
+    hidden = hidden.reshape(len(cells), k_heads, mid)
+    out = np.einsum("nkm,kgm->nkg", hidden, w_out.reshape(k_heads, group, mid)) + b_out.reshape(k_heads, group)
+    return {n: out[:, k, :c] for k, (n, c) in enumerate(head_channels.items())}
+
+
+def parity_cells(height, width, count=SPARSE_PARITY_CELLS, seed=0):
+    """count (y, x) cells: the four corners, a cell inside each edge and on the
+    rows / columns next to the edges (where zero padding matters), then random ones."""
+    fixed = [(0, 0), (0, width - 1), (height - 1, 0), (height - 1, width - 1),
+             (0, width // 2), (height - 1, width // 2), (height // 2, 0), (height // 2, width - 1),
+             (1, 1), (height - 2, width - 2), (1, width // 3), (height // 3, width - 2)]
+    rng = np.random.default_rng(seed)
+    rest = max(0, count - len(fixed))
+    random = zip(rng.integers(0, height, rest).tolist(), rng.integers(0, width, rest).tolist())
+    return fixed + list(random)
+
+
 def cv2_forward(onnx_path, inputs, output_names, threads=2):
     """Runs the ONNX file in cv2.dnn; inputs: dict name -> NCHW float32 array."""
     import cv2
@@ -88,10 +199,37 @@ def parity_check(net, onnx_path, input_size, seed=0, threads=2):
     return {n: float(np.abs(got[n] - ref[n].numpy()).max()) for n in wrapper.names}
 
 
-def description_yaml(name, category, input_size, head_channels, preset=""):
+def front_parity_check(net, front_path, input_size, seed=0, threads=2):
+    """Max abs differences, torch (unfused heads) vs the front graph: its outputs
+    in cv2.dnn (front:<output>) and the sparse heads evaluated from its stored
+    initializers on its cv2 features at parity_cells (sparse:<head>)."""
+    g = torch.Generator().manual_seed(seed)
+    inputs = M.example_inputs(input_size, generator=g)
+    wrapper = M.ExportWrapper(net).eval()
+    with torch.no_grad():
+        ref = dict(zip(wrapper.names, (t.numpy() for t in wrapper(*inputs))))
+        ref[FRONT_FEATURES] = net.features(*inputs).numpy()
+    feeds = {n: t.numpy().astype(np.float32) for n, t in zip(M.INPUT_NAMES, inputs)}
+    names = FrontWrapper(net).names
+    got, _ = cv2_forward(front_path, feeds, names, threads)
+    diffs = {f"front:{n}": float(np.abs(got[n] - ref[n]).max()) for n in names}
+    features = got[FRONT_FEATURES][0]
+    cells = parity_cells(*features.shape[1:], seed=seed)
+    heads = {n: net.head_channels[n] for n in sparse_head_names(net)}
+    sparse = sparse_heads_at(read_sparse_heads(front_path), features, cells, heads)
+    ys, xs = (np.array(v) for v in zip(*cells))
+    for n in heads:
+        at_cells = ref[n][0][:, ys, xs].T  # N x c_k
+        diffs[f"sparse:{n}"] = float(np.abs(sparse[n] - at_cells).max())
+    return diffs
+
+
+def description_yaml(name, category, input_size, head_channels, preset="", front_model=None, sparse_heads=()):
     """The model description read by the C++ loadModelDescription (model_description.h;
     format in docs/model_description.md). The ONNX file is <stem>.onnx beside <stem>.yaml.
-    input_size: a square side (written as input_size) or (width, height)."""
+    input_size: a square side (written as input_size) or (width, height).
+    front_model: the front graph's file name, written with sparse_heads (its
+    initializers' head order) after outputs; None writes neither key."""
     width, height = input_width_height(input_size)
     size_lines = ([f"input_size: {width}"] if width == height
                   else [f"input_width: {width}", f"input_height: {height}"])
@@ -113,25 +251,41 @@ def description_yaml(name, category, input_size, head_channels, preset=""):
         f"uncertainty_lambda: {UNCERTAINTY_LAMBDA}",
         "inputs: [" + ", ".join(M.INPUT_NAMES) + "]",
         "outputs: {" + ", ".join(f"{n}: {int(c)}" for n, c in head_channels.items()) + "}",
-        "",
     ]
+    if front_model is not None:
+        lines += [f"front_model: {front_model}", "sparse_heads: [" + ", ".join(sparse_heads) + "]"]
+    lines.append("")
     return "\n".join(lines)
 
 
-def export_model(net, out_dir, name, category, input_size, opset=DEFAULT_OPSET, check=True, threads=2):
-    """Writes <out_dir>/<name>.onnx and <out_dir>/<name>.yaml; returns the parity dict (or None)."""
+def print_parity(title, diffs):
+    print(f"{title}: max abs diff {max(diffs.values()):.3g} "
+          + " ".join(f"{k}={v:.2g}" for k, v in diffs.items()))
+
+
+def export_model(net, out_dir, name, category, input_size, opset=DEFAULT_OPSET, check=True, threads=2,
+                 front=True):
+    """Writes <out_dir>/<name>.onnx, <out_dir>/<name>.yaml and, with front,
+    <out_dir>/<name>_front.onnx; returns the parity dict (front graph keys
+    front:* / sparse:* merged in) or None."""
     net = net.eval()
     onnx_path = os.path.join(out_dir, name + ".onnx")
     export_onnx(net, onnx_path, input_size, opset)
+    front_path = os.path.join(out_dir, name + FRONT_SUFFIX + ".onnx")
+    if front:
+        export_front_onnx(net, front_path, input_size, opset)
     with open(os.path.join(out_dir, name + ".yaml"), "w") as f:
         f.write(description_yaml(name, category, input_size, net.head_channels,
-                                 net.preset if isinstance(net.preset, str) else "custom"))
+                                 net.preset if isinstance(net.preset, str) else "custom",
+                                 os.path.basename(front_path) if front else None, sparse_head_names(net)))
     if not check:
         return None
     diffs = parity_check(net, onnx_path, input_size, threads=threads)
-    worst = max(diffs.values())
-    print(f"parity torch vs cv2.dnn: max abs diff {worst:.3g} "
-          + " ".join(f"{k}={v:.2g}" for k, v in diffs.items()))
+    print_parity("parity torch vs cv2.dnn", diffs)
+    if front:
+        front_diffs = front_parity_check(net, front_path, input_size, threads=threads)
+        print_parity("parity torch vs front graph (cv2.dnn + sparse heads)", front_diffs)
+        diffs.update(front_diffs)
     return diffs
 
 
@@ -155,6 +309,8 @@ def main(argv=None):
     p.add_argument("--input-height", type=int, default=None,
                    help="graph input height, px (default: the training input height); another shape than "
                         "the trained one runs, but costs a square-trained network accuracy (training/README.md)")
+    p.add_argument("--no-front", action="store_true",
+                   help="do not write <name>_front.onnx (heatmaps + features, sparse heads as initializers)")
     a = p.parse_args(argv)
     net, args = load_checkpoint_net(a.checkpoint)
     name = a.name or args.get("name", "centerpose_track")
@@ -163,7 +319,7 @@ def main(argv=None):
     if input_size[0] % M.DEEPEST_STRIDE or input_size[1] % M.DEEPEST_STRIDE:
         raise SystemExit(f"input width and height must be multiples of {M.DEEPEST_STRIDE}, got {input_size}")
     diffs = export_model(net, a.out_dir, name, args.get("category", "box"), input_size, a.opset,
-                         threads=a.threads)
+                         threads=a.threads, front=not a.no_front)
     if max(diffs.values()) > 1e-4:
         raise SystemExit("parity check failed (> 1e-4)")
 

@@ -1,11 +1,14 @@
 """ONNX export of a tiny model: cv2.dnn loads it, outputs match torch, the
-description YAML is readable by cv::FileStorage (via cv2.FileStorage)."""
+description YAML is readable by cv::FileStorage (via cv2.FileStorage); the
+front graph (heatmaps + features) and its sparse-head initializers reproduce
+the torch heads."""
 import os
 import sys
 import tempfile
 import unittest
 
 import cv2
+import numpy as np
 import onnx
 import torch
 
@@ -14,6 +17,10 @@ from centerpose_track_training import export as E  # noqa: E402
 from centerpose_track_training import model as M  # noqa: E402
 
 torch.set_num_threads(1)
+
+SPARSE_HEADS = ["wh", "hps", "reg", "hp_offset", "scale", "tracking", "tracking_hp",
+                "hps_uncertainty", "scale_uncertainty"]
+FRONT_OUTPUTS = ["hm", "hm_hp", "features"]
 
 
 def randomised_tiny_net():
@@ -32,6 +39,29 @@ def randomised_tiny_net():
     return net.eval()
 
 
+def sparse_heads_by_loops(arrays, features, y, x, head_channels, padding="zero"):
+    """The sparse-head formula written out cell by cell, independent of the
+    export's vectorised one: head -> c_k values at feature cell (y, x).
+    padding: "zero" (the conv's) or "edge" (a wrong one, to show the border matters)."""
+    w_hidden, b_hidden = arrays[E.SPARSE_HIDDEN_WEIGHT], arrays[E.SPARSE_HIDDEN_BIAS]
+    w_out, b_out = arrays[E.SPARSE_OUT_WEIGHT], arrays[E.SPARSE_OUT_BIAS]
+    channels, height, width = features.shape
+    mid, group = w_hidden.shape[0] // len(head_channels), w_out.shape[0] // len(head_channels)
+    patch = np.zeros((channels, 3, 3))
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            yy, xx = y + dy, x + dx
+            inside = 0 <= yy < height and 0 <= xx < width
+            if inside or padding == "edge":
+                patch[:, dy + 1, dx + 1] = features[:, min(max(yy, 0), height - 1), min(max(xx, 0), width - 1)]
+    values = {}
+    for k, (name, c) in enumerate(head_channels.items()):
+        rows = slice(k * mid, (k + 1) * mid)
+        hidden = np.maximum(b_hidden[rows] + (w_hidden[rows] * patch).sum(axis=(1, 2, 3)), 0.0)
+        values[name] = b_out[k * group:k * group + c] + w_out[k * group:k * group + c] @ hidden
+    return values
+
+
 class ExportTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -39,13 +69,16 @@ class ExportTest(unittest.TestCase):
         cls.net = randomised_tiny_net()
         cls.diffs = E.export_model(cls.net, cls.tmp.name, "tiny_test", "box", 64, threads=1)
         cls.onnx_path = os.path.join(cls.tmp.name, "tiny_test.onnx")
+        cls.front_path = os.path.join(cls.tmp.name, "tiny_test_front.onnx")
 
     @classmethod
     def tearDownClass(cls):
         cls.tmp.cleanup()
 
     def test_parity_with_torch(self):
-        self.assertEqual(set(self.diffs), set(M.HEADS))
+        expected = (set(M.HEADS) | {f"front:{n}" for n in FRONT_OUTPUTS}
+                    | {f"sparse:{n}" for n in SPARSE_HEADS})
+        self.assertEqual(set(self.diffs), expected)
         self.assertLessEqual(max(self.diffs.values()), 1e-4)
 
     def test_fused_heads_compute_the_same_function(self):
@@ -82,6 +115,94 @@ class ExportTest(unittest.TestCase):
             self.assertGreaterEqual(outs[name].min(), 0.0)
             self.assertLessEqual(outs[name].max(), 1.0)
 
+    def test_front_graph_names_and_ops(self):
+        main, front = onnx.load(self.onnx_path), onnx.load(self.front_path)
+        self.assertEqual([o.version for o in front.opset_import], [E.DEFAULT_OPSET])
+
+        def shapes(values):
+            return [(v.name, [d.dim_value for d in v.type.tensor_type.shape.dim]) for v in values]
+
+        self.assertEqual(shapes(front.graph.input), shapes(main.graph.input))
+        self.assertEqual([i.name for i in front.graph.input], list(M.INPUT_NAMES))
+        self.assertEqual([o.name for o in front.graph.output], FRONT_OUTPUTS)
+        ops = {n.op_type for n in front.graph.node}
+        self.assertFalse(ops & {"Identity", "Clip", "TopK", "GridSample"})
+
+    def test_front_graph_runs_in_cv2(self):
+        feeds = {n: t.numpy() for n, t in zip(M.INPUT_NAMES, M.example_inputs(64))}
+        front, _ = E.cv2_forward(self.front_path, feeds, FRONT_OUTPUTS, threads=1)
+        self.assertEqual(front["hm"].shape, (1, 1, 16, 16))
+        self.assertEqual(front["hm_hp"].shape, (1, 8, 16, 16))
+        self.assertEqual(front["features"].shape, (1, 32, 16, 16))
+        # The same heatmaps as the main graph's (probabilities, sigmoid applied).
+        main, _ = E.cv2_forward(self.onnx_path, feeds, ["hm", "hm_hp"], threads=1)
+        for name in ("hm", "hm_hp"):
+            self.assertLess(float(np.abs(front[name] - main[name]).max()), 1e-5, name)
+
+    def test_sparse_initializers_hold_the_heads_unused(self):
+        graph = onnx.load(self.front_path).graph
+        consumed = {name for node in graph.node for name in node.input} | {i.name for i in graph.input}
+        for name in E.SPARSE_INITIALIZERS:
+            self.assertNotIn(name, consumed)
+        arrays = E.read_sparse_heads(self.front_path)
+        k, c, mid, group = len(SPARSE_HEADS), 32, 16, 16
+        expected = {E.SPARSE_HIDDEN_WEIGHT: (k * mid, c, 3, 3), E.SPARSE_HIDDEN_BIAS: (k * mid,),
+                    E.SPARSE_OUT_WEIGHT: (k * group, mid), E.SPARSE_OUT_BIAS: (k * group,)}
+        self.assertEqual({n: a.shape for n, a in arrays.items()}, expected)
+        self.assertTrue(all(a.dtype == np.float32 for a in arrays.values()))
+        # Row layout: head k's filters at rows k*M.., its 1x1 rows at k*G.., the rest zero.
+        for i, name in enumerate(SPARSE_HEADS):
+            head, ch = self.net.heads[name], M.HEADS[name]
+            hidden, out = slice(i * mid, (i + 1) * mid), slice(i * group, i * group + ch)
+            same = np.testing.assert_array_equal
+            same(arrays[E.SPARSE_HIDDEN_WEIGHT][hidden], head.conv.weight.detach().numpy())
+            same(arrays[E.SPARSE_HIDDEN_BIAS][hidden], head.conv.bias.detach().numpy())
+            same(arrays[E.SPARSE_OUT_WEIGHT][out], head.out.weight.detach().numpy()[:, :, 0, 0])
+            same(arrays[E.SPARSE_OUT_BIAS][out], head.out.bias.detach().numpy())
+            padding = slice(i * group + ch, (i + 1) * group)
+            self.assertFalse(arrays[E.SPARSE_OUT_WEIGHT][padding].any(), name)
+            self.assertFalse(arrays[E.SPARSE_OUT_BIAS][padding].any(), name)
+
+    def test_sparse_formula_reproduces_torch_heads_at_every_cell(self):
+        # The formula from the stored initializers on the front graph's cv2
+        # features, at all 16 x 16 cells (corners and borders included), against
+        # the unfused torch heads on the same input.
+        inputs = M.example_inputs(64, generator=torch.Generator().manual_seed(5))
+        with torch.no_grad():
+            ref = dict(zip(M.HEADS, (t.numpy()[0] for t in M.ExportWrapper(self.net).eval()(*inputs))))
+        feeds = {n: t.numpy() for n, t in zip(M.INPUT_NAMES, inputs)}
+        features = E.cv2_forward(self.front_path, feeds, ["features"], threads=1)[0]["features"][0]
+        arrays = E.read_sparse_heads(self.front_path)
+        heads = {n: M.HEADS[n] for n in SPARSE_HEADS}
+        cells = [(y, x) for y in range(16) for x in range(16)]
+        worst = {n: 0.0 for n in heads}
+        border_edge_padding = 0.0
+        for y, x in cells:
+            got = sparse_heads_by_loops(arrays, features, y, x, heads)
+            for n in heads:
+                worst[n] = max(worst[n], float(np.abs(got[n] - ref[n][:, y, x]).max()))
+            if y in (0, 15) or x in (0, 15):
+                edge = sparse_heads_by_loops(arrays, features, y, x, heads, padding="edge")
+                border_edge_padding = max(border_edge_padding,
+                                          max(float(np.abs(edge[n] - ref[n][:, y, x]).max()) for n in heads))
+        for n in heads:
+            self.assertLess(worst[n], 1e-4, n)
+        # The border cells do test the padding: another padding is far off there.
+        self.assertGreater(border_edge_padding, 1e-3)
+        # The export's vectorised formula (its parity check) agrees with the loops.
+        vectorised = E.sparse_heads_at(arrays, features, cells, heads)
+        ys, xs = (np.array(v) for v in zip(*cells))
+        for n in heads:
+            self.assertLess(float(np.abs(vectorised[n] - ref[n][:, ys, xs].T).max()), 1e-4, n)
+
+    def test_description_yaml_names_the_front_graph(self):
+        fs = cv2.FileStorage(os.path.join(self.tmp.name, "tiny_test.yaml"), cv2.FILE_STORAGE_READ)
+        self.assertEqual(fs.getNode("front_model").string(), "tiny_test_front.onnx")
+        self.assertTrue(os.path.isfile(os.path.join(self.tmp.name, fs.getNode("front_model").string())))
+        sparse = fs.getNode("sparse_heads")
+        self.assertTrue(sparse.isSeq())
+        self.assertEqual([sparse.at(i).string() for i in range(sparse.size())], SPARSE_HEADS)
+
     def test_description_yaml_reads_in_filestorage(self):
         fs = cv2.FileStorage(os.path.join(self.tmp.name, "tiny_test.yaml"), cv2.FILE_STORAGE_READ)
         self.assertTrue(fs.isOpened())
@@ -117,10 +238,15 @@ class NonSquareExportTest(unittest.TestCase):
             self.assertEqual(feeds["pre_hm_hp"].shape, (1, 8, 32, 64))
             outs, _ = E.cv2_forward(os.path.join(d, "wide.onnx"), feeds, list(M.HEADS), threads=1)
             self.assertEqual(outs["hps"].shape, (1, 16, 8, 16))
+            self.assertIn("sparse:hps", diffs)  # the front graph's parity, in the max above
+            front, _ = E.cv2_forward(os.path.join(d, "wide_front.onnx"), feeds, FRONT_OUTPUTS, threads=1)
+            self.assertEqual(front["hm_hp"].shape, (1, 8, 8, 16))
+            self.assertEqual(front["features"].shape, (1, 32, 8, 16))
             fs = cv2.FileStorage(os.path.join(d, "wide.yaml"), cv2.FILE_STORAGE_READ)
             self.assertTrue(fs.getNode("input_size").empty())
             self.assertEqual(int(fs.getNode("input_width").real()), 64)
             self.assertEqual(int(fs.getNode("input_height").real()), 32)
+            self.assertEqual(fs.getNode("front_model").string(), "wide_front.onnx")
 
 
 if __name__ == "__main__":

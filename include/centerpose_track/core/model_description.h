@@ -39,6 +39,14 @@ struct ModelDescription {
   double uncertainty_lambda = 0.25;
   std::vector<std::string> inputs;                    // ONNX input names, as listed
   std::vector<std::pair<std::string, int>> outputs;   // head name -> channels, as listed
+  // Optional sparse-heads form (docs/model_description.md): a second ONNX file,
+  // beside the description, whose graph emits only hm, hm_hp and the decoder's
+  // feature map, and carries the weights of the heads listed in sparse_heads,
+  // which are then evaluated only at the cells the decoder reads (sparse_heads.h).
+  std::string front_model;                // file name, relative to the description
+  std::vector<std::string> sparse_heads;  // in the order of the weights' rows
+
+  bool hasSparseHeads() const { return !front_model.empty() && !sparse_heads.empty(); }
 
   int outputWidth() const { return output_stride > 0 ? input_width / output_stride : 0; }
   int outputHeight() const { return output_stride > 0 ? input_height / output_stride : 0; }

@@ -18,6 +18,7 @@
 #include "centerpose_track/core/model_description.h"
 #include "centerpose_track/core/preprocess.h"
 #include "centerpose_track/core/prior_renderer.h"
+#include "centerpose_track/core/sparse_heads.h"
 
 namespace centerpose_track {
 
@@ -27,12 +28,17 @@ struct OnnxNetworkOptions {
   int num_threads = 0;
   // Test-time flip (flip_test.h; not in the paper).
   FlipTest flip_test = FlipTest::kOff;
+  // With a description that names a front graph: run it and evaluate the other
+  // heads only at the cells above these thresholds (sparse_heads.h; the same
+  // values there as the whole graph). false: the whole graph, every cell.
+  bool sparse_heads = true;
+  SparseCellThresholds sparse_cells;
 };
 
 struct InferenceStats {
   double preprocess_ms = 0.0;  // letterbox + normalise
   double forward_ms = 0.0;     // cv::dnn forward (with the flip test: both passes; side by side with kAverage)
-  double copy_ms = 0.0;        // outputs -> Heads (+ sigmoid, NaN scrub)
+  double copy_ms = 0.0;        // outputs -> Heads (+ sigmoid, NaN scrub, sparse heads)
   int nonfinite_count = 0;     // NaN / Inf values replaced in the outputs
 };
 
@@ -58,7 +64,9 @@ class OnnxNetwork {
   // "<file>: <what was expected> <what was found>". Checks: both files readable;
   // the description valid; the ONNX graph's inputs are exactly the description's,
   // each 1 x C x H x W; every listed head is a graph output; one forward pass on
-  // zeros gives each head as 1 x C x H/stride x W/stride.
+  // zeros gives each head as 1 x C x H/stride x W/stride. With sparse heads, the
+  // front graph is checked the same way (hm, hm_hp and features as its outputs,
+  // the weights' shapes against the description) and runs instead.
   static std::unique_ptr<OnnxNetwork> load(const std::string& onnx_path, const std::string& description_path,
                                            std::string* error, const OnnxNetworkOptions& options = {});
   // The description beside a model: "<dir>/<stem>.yaml" for "<dir>/<stem>.onnx".
@@ -83,6 +91,8 @@ class OnnxNetwork {
   const ModelDescription& description() const { return description_; }
   bool isTracking() const { return description_.isTracking(); }
   FlipTest flipTest() const { return flip_test_; }
+  // True when the front graph and the sparse heads run (OnnxNetworkOptions).
+  bool usesSparseHeads() const { return !sparse_.empty(); }
   cv::Size inputPx() const { return preprocessor_.inputPx(); }
   // The letterbox infer() applies to a frame of this size (decoder, renderer).
   Letterbox letterboxFor(int image_width, int image_height) const {
@@ -97,7 +107,10 @@ class OnnxNetwork {
   // std::runtime_error with the model's name.
   Heads runNet(const NetworkInputs& inputs, InferenceStats* stats);
   // One pass of `net`; safe to run on net_ and mirror_net_ at the same time.
-  Heads runNetOnce(cv::dnn::Net& net, const NetworkInputs& inputs, InferenceStats* stats) const;
+  // With sparse heads, *features gets the front graph's feature map and the
+  // heads are hm and hm_hp only.
+  Heads runNetOnce(cv::dnn::Net& net, const NetworkInputs& inputs, InferenceStats* stats,
+                   cv::Mat* features = nullptr) const;
   // Throws std::invalid_argument naming the input whose blob has the wrong shape.
   void checkInputs(const NetworkInputs& inputs) const;
 
@@ -106,7 +119,11 @@ class OnnxNetwork {
   cv::dnn::Net net_;
   cv::dnn::Net mirror_net_;  // kAverage only: a second copy, so the two passes run side by side
   Preprocessor preprocessor_;
-  std::vector<std::string> output_names_;  // requested by name, description order
+  std::vector<std::pair<std::string, int>> outputs_;  // requested, with channels: the description's (sparse: the front's)
+  std::vector<std::string> output_names_;              // the same names, for forward()
+  SparseHeads sparse_;                     // empty: the whole graph runs
+  SparseCellThresholds sparse_cells_;
+  SparseCellMask cell_mask_;
   cv::Mat current_blob_, previous_blob_;
   cv::Mat zeros_pre_hm_, zeros_pre_hm_hp_;
   bool has_previous_ = false;

@@ -28,6 +28,9 @@ struct PipelineConfig {
   // Test-time flip (flip_test.h, OnnxNetworkOptions; not in the paper):
   // alternate is free and improves the tracked boxes (models/README.md).
   FlipTest flip_test = FlipTest::kAlternate;
+  // Sparse heads (sparse_heads.h) when the model has a front graph: the same
+  // values at the cells the decoder reads, for less network time.
+  bool sparse_heads = true;
 };
 
 // Wall-clock milliseconds of each stage of one process() call.

@@ -71,6 +71,7 @@ struct EvaluationOptions {
   std::string description_path;       // onnx; empty: beside the model
   int num_threads = 0;                // onnx: cv::setNumThreads (<= 0: leave)
   FlipTest flip_test = FlipTest::kOff;  // onnx: OnnxNetworkOptions::flip_test
+  bool sparse_heads = true;             // onnx: OnnxNetworkOptions::sparse_heads
   bool preload_images = false;        // onnx: read a sequence's images at beginSequence
   CoreParams core;
   EvaluatorParams eval;
