@@ -41,6 +41,10 @@ use_prior_heatmaps: true
 # runs both every frame and averages the heads (the best boxes, twice the
 # network time); "off" runs the network once, as trained.
 flip_test: alternate
+# With a model that has a front graph (docs/model_description.md): the heads
+# other than the heatmaps only at the cells the decoder reads. The same tracks
+# as the whole graph, in less network time; false runs the whole graph.
+sparse_heads: true
 
 # --- Category --------------------------------------------------------------
 # Which section of `categories` to use. The launch args `model` and
@@ -89,7 +93,15 @@ core:
   confidence_c: 0.15
   pnp_min_confidence: 0.15     # corners below this k are left out of PnP
   output_min_mean_confidence: 0.25  # a track is published only above this mean k
-  confidence_dimension_weight: 1.0  # confidence = score x exp(-w x largest relative std of width, depth); 0: the score
+  # The published confidence (ranks the boxes; not in the paper), a logistic model:
+  # logit(c) = w_score logit(score) + w_shape log(shape std / value) + w_fit log(PnP error / box
+  # diagonal) + w_hits log(matched frames) + bias, fitted by scripts/fit_confidence.py on tuning
+  # scenes (models/README.md). w_score 1 and the others 0: the detection score alone.
+  confidence_w_score: 0.553
+  confidence_w_shape: -2.602
+  confidence_w_fit: -1.155
+  confidence_w_hits: -1.029
+  confidence_bias: -7.602
   # PnP (SPEC 3)
   pnp_min_corners: 4           # fewer valid corners: no pose
   pnp_epnp_below: 6            # EPnP start below this many corners

@@ -15,9 +15,10 @@ int32 track_id
 string class_name
 # Detection confidence of the last matched detection, 0..1.
 float32 score
-# Confidence of the 3D box, 0..1: score x exp(-w x s), s the largest relative
-# std of width and depth (dimensions_std / dimensions), w the parameter
-# confidence_dimension_weight (0: equal to score). Sort or threshold by this.
+# Confidence of the 3D box, 0..1: how likely it is right (3D IoU >= 0.5 on the
+# tuning scenes), a logistic model of the score, the shape's relative std, the
+# PnP fit and the track's matched frames (core parameters confidence_w_*;
+# models/README.md). Sort or threshold by this.
 float32 confidence
 
 uint8 TENTATIVE=0   # born, not yet confirmed by enough detections

@@ -287,8 +287,9 @@ void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsic
     pnp_.refineDimensions(track.corner_px, track.corner_sigma_px, use, camera, &track.pose, &track.dimensions_rel,
                           &track.dimensions_sigma);
 
-  track.confidence = boxConfidence(track.score, track.dimensions_rel, track.dimensions_sigma,
-                                   p.confidence_dimension_weight);
+  track.confidence = boxConfidence(confidenceInputs(track.score, track.dimensions_rel, track.dimensions_sigma,
+                                                    track.pose, track.box_px, track.hits),
+                                   p.confidence);
 
   const double mean_k = sum_k / kNumCorners;
   track.output = track.pose.valid && mean_k > p.output_min_mean_confidence;

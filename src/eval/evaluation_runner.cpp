@@ -181,17 +181,18 @@ bool toPrediction(int track_id, double score, const CuboidPose& pose, const Eige
   return projectCuboid(camera, pose.T_camera_object, dimensions_rel, &prediction->keypoints_px);
 }
 
-// The per-frame CSV's SelfAssessment (hits: -1, set by the caller for tracks).
-SelfAssessment selfAssessment(double detection_score, const Eigen::Vector3d& dimensions_rel,
-                              const Eigen::Vector3d& dimensions_sigma, const CornerArray& corner_sigma_px,
-                              const Eigen::Vector4d& box_px) {
+// The per-frame CSV's SelfAssessment: the confidence model's inputs and the
+// corner std (hits -1 frame by frame).
+SelfAssessment selfAssessment(const ConfidenceInputs& in, const CornerArray& corner_sigma_px,
+                              const Eigen::Vector4d& box_px, bool tracked) {
   SelfAssessment q;
-  q.detection_score = detection_score;
-  q.dimension_sigma_rel = shapeSigmaRel(dimensions_rel, dimensions_sigma);
+  q.detection_score = in.score;
+  q.dimension_sigma_rel = in.shape_sigma_rel;
+  q.reprojection_error_rel = in.fit_error_rel;
+  q.hits = tracked ? in.hits : -1;
   double sum_px = 0.0;
   for (const Eigen::Vector2d& s : corner_sigma_px) sum_px += s.norm();
-  const double diagonal_px = std::max(Eigen::Vector2d(box_px[2] - box_px[0], box_px[3] - box_px[1]).norm(), 1.0);
-  q.corner_sigma_rel = sum_px / double(corner_sigma_px.size()) / diagonal_px;
+  q.corner_sigma_rel = sum_px / double(corner_sigma_px.size()) / boxDiagonalPx(box_px);
   return q;
 }
 
@@ -324,10 +325,10 @@ std::vector<EvalPrediction> detectionPredictions(const std::vector<Detection>& d
     EvalPrediction p;
     Eigen::Vector3d dimensions_rel, dimensions_sigma;
     const CuboidPose pose = solveDetection(d, camera, core, &dimensions_rel, &dimensions_sigma);
-    // Ranked as the tracker ranks its tracks (Track::confidence).
-    const double confidence = boxConfidence(d.score, dimensions_rel, dimensions_sigma, core.confidence_dimension_weight);
-    if (!toPrediction(-1, confidence, pose, dimensions_rel, camera, &p)) continue;
-    p.quality = selfAssessment(d.score, dimensions_rel, dimensions_sigma, d.corner_sigma_px, d.box_px);
+    // Ranked as the tracker ranks its tracks (Track::confidence), as one view.
+    const ConfidenceInputs in = confidenceInputs(d.score, dimensions_rel, dimensions_sigma, pose, d.box_px, 1);
+    if (!toPrediction(-1, boxConfidence(in, core.confidence), pose, dimensions_rel, camera, &p)) continue;
+    p.quality = selfAssessment(in, d.corner_sigma_px, d.box_px, false);
     out.push_back(p);
   }
   return out;
@@ -338,8 +339,8 @@ std::vector<EvalPrediction> trackPredictions(const std::vector<Track>& tracks, c
   for (const Track& t : tracks) {
     EvalPrediction p;
     if (!t.output || !toPrediction(t.id, t.confidence, t.pose, t.dimensions_rel, camera, &p)) continue;
-    p.quality = selfAssessment(t.score, t.dimensions_rel, t.dimensions_sigma, t.corner_sigma_px, t.box_px);
-    p.quality.hits = t.hits;
+    p.quality = selfAssessment(confidenceInputs(t.score, t.dimensions_rel, t.dimensions_sigma, t.pose, t.box_px, t.hits),
+                               t.corner_sigma_px, t.box_px, true);
     out.push_back(p);
   }
   return out;

@@ -369,7 +369,7 @@ Report ObjectronEvaluator::report() const {
 std::string ObjectronEvaluator::csvHeader() {
   return "sequence,method,frame,track_id,gt_id,score,iou,corner_error_norm,azimuth_error_deg,"
          "elevation_error_deg,rotation_error_deg,translation_error_rel,dimension_error_rel,translation_jitter_m,"
-         "rotation_jitter_deg,detection_score,dimension_sigma_rel,corner_sigma_rel,hits";
+         "rotation_jitter_deg,detection_score,dimension_sigma_rel,corner_sigma_rel,hits,reprojection_error_rel";
 }
 
 std::string ObjectronEvaluator::csvRow(const FrameRecord& r, const std::string& sequence_name,
@@ -396,6 +396,7 @@ std::string ObjectronEvaluator::csvRow(const FrameRecord& r, const std::string& 
   value(r.quality.dimension_sigma_rel);
   value(r.quality.corner_sigma_rel);
   out << ',' << r.quality.hits;
+  value(r.quality.reprojection_error_rel);
   return out.str();
 }
 

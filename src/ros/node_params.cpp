@@ -40,7 +40,11 @@ void readCoreParams(const ros::NodeHandle& core, CoreParams* p) {
   read(core, "confidence_c", &p->confidence_c);
   read(core, "pnp_min_confidence", &p->pnp_min_confidence);
   read(core, "output_min_mean_confidence", &p->output_min_mean_confidence);
-  read(core, "confidence_dimension_weight", &p->confidence_dimension_weight);
+  read(core, "confidence_w_score", &p->confidence.score);
+  read(core, "confidence_w_shape", &p->confidence.shape);
+  read(core, "confidence_w_fit", &p->confidence.fit);
+  read(core, "confidence_w_hits", &p->confidence.hits);
+  read(core, "confidence_bias", &p->confidence.bias);
   read(core, "pnp_min_corners", &p->pnp_min_corners);
   read(core, "pnp_epnp_below", &p->pnp_epnp_below);
   read(core, "pnp_refine_dimensions", &p->pnp_refine_dimensions);

@@ -55,7 +55,8 @@ void usage() {
          "  --relabel 0|1         relabel detections turned half a turn against their track (default 1)\n"
          "  --half-turn-track-after N  turn the track instead after N such detections in a row (default 3; 0: never)\n"
          "  --refine-dims 0|1     width and depth refined with the pose (default 0)\n"
-         "  --confidence-dims W   AP ranks by score x exp(-W x shape std / value) (default 1; 0: score)\n"
+         "  --confidence-weights S,D,F,H,B  the confidence model's weights (score, shape, fit, hits,\n"
+         "                        bias; default the tracker's; 1,0,0,0,0: the detection score alone)\n"
          "  --dimension-filter 0|1  fused dimensions of the track, or the last detection's (default 1)\n"
          "  --vis-thresh F        detection score threshold\n"
          "  --new-thresh F        track birth threshold\n"
@@ -97,6 +98,16 @@ Eigen::Vector4d parsePlane(const std::string& text) {
   const double norm = plane.head<3>().norm();
   if (!(norm > 0.0)) throw std::runtime_error("--ground-plane: the normal (A, B, C) is zero");
   return plane / norm;
+}
+
+// "S,D,F,H,B" -> ConfidenceWeights; throws std::invalid_argument otherwise.
+ConfidenceWeights confidenceWeightsFrom(const std::string& text) {
+  std::vector<double> v;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) v.push_back(std::stod(item));
+  if (v.size() != 5) throw std::invalid_argument("--confidence-weights takes 5 numbers: score,shape,fit,hits,bias");
+  return {v[0], v[1], v[2], v[3], v[4]};
 }
 
 bool contains(const std::vector<std::string>& list, const std::string& s) {
@@ -153,7 +164,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--relabel") r.core.relabel_half_turn = std::stoi(value()) != 0;
     else if (a == "--half-turn-track-after") r.core.half_turn_track_after = std::stoi(value());
     else if (a == "--refine-dims") r.core.pnp_refine_dimensions = std::stoi(value()) != 0;
-    else if (a == "--confidence-dims") r.core.confidence_dimension_weight = std::stod(value());
+    else if (a == "--confidence-weights") r.core.confidence = confidenceWeightsFrom(value());
     else if (a == "--dimension-filter") r.core.use_dimension_filter = std::stoi(value()) != 0;
     else if (a == "--vis-thresh") r.core.vis_thresh = std::stod(value());
     else if (a == "--new-thresh") r.core.new_thresh = std::stod(value());

@@ -272,21 +272,29 @@ TEST(EvaluationRunnerTest, PriorHeatmapsGoOnlyToCenterPoseTrackRows) {
 
 TEST(EvaluationRunnerTest, ApRanksByTheConfidenceInEveryRow) {
   const std::vector<Sequence> sequences = {orbitSequence("a", 8, 0.2)};
-  for (double weight : {0.0, 1.0, 3.0}) {
+  for (const ConfidenceWeights& weights : {ConfidenceWeights{1, 0, 0, 0, 0}, ConfidenceWeights{},
+                                           ConfidenceWeights{0.3, -1.0, -2.0, 0.5, 1.0}}) {
     EvaluationOptions options = noisyOptions();
-    options.core.confidence_dimension_weight = weight;
+    options.core.confidence = weights;
     EvaluationResult result;
     std::string error;
     ASSERT_TRUE(runEvaluation(sequences, {}, options, tableOneRuns(), {}, &result, &error)) << error;
     for (const RunResult& r : result.table1) {
-      SCOPED_TRACE(r.run.key + " weight " + std::to_string(weight));
+      SCOPED_TRACE(r.run.key + " bias " + std::to_string(weights.bias));
       ASSERT_FALSE(r.records.empty());
       for (const FrameRecord& record : r.records) {
+        // The CSV's columns are the model's inputs: the record's score follows from them.
         const SelfAssessment& q = record.quality;
         ASSERT_TRUE(std::isfinite(q.detection_score));
         ASSERT_GT(q.dimension_sigma_rel, 0.0);
-        EXPECT_NEAR(record.score, q.detection_score * std::exp(-weight * q.dimension_sigma_rel), 1e-9);
+        ASSERT_GE(q.reprojection_error_rel, 0.0);
         EXPECT_EQ(q.hits < 0, r.run.mode == TrackingMode::kFrameByFrame);
+        ConfidenceInputs in;
+        in.score = q.detection_score;
+        in.shape_sigma_rel = q.dimension_sigma_rel;
+        in.fit_error_rel = q.reprojection_error_rel;
+        in.hits = std::max(q.hits, 1);
+        EXPECT_NEAR(record.score, boxConfidence(in, weights), 1e-9);
       }
     }
   }

@@ -323,15 +323,17 @@ TEST(ObjectronEvaluatorTest, CsvRowsMatchTheHeader) {
   record.quality.dimension_sigma_rel = 0.125;
   record.quality.corner_sigma_rel = 0.0625;
   record.quality.hits = 4;
+  record.quality.reprojection_error_rel = 0.03125;
   const std::string header = ObjectronEvaluator::csvHeader();
   const std::string row = ObjectronEvaluator::csvRow(record, "seq_a", "tracked");
   auto count = [](const std::string& s) { return std::count(s.begin(), s.end(), ','); };
   EXPECT_EQ(count(header), count(row));
   EXPECT_EQ(row.rfind("seq_a,tracked,12,3,-1,0.25,", 0), 0u) << row;
   EXPECT_NE(row.find(",nan,"), std::string::npos) << row;
-  const std::string tail = ",0.5,0.125,0.0625,4";  // the quality columns, last
+  const std::string tail = ",0.5,0.125,0.0625,4,0.03125";  // the quality columns, last
   EXPECT_EQ(row.substr(row.size() - tail.size()), tail) << row;
-  EXPECT_EQ(header.substr(header.rfind(",detection_score")), ",detection_score,dimension_sigma_rel,corner_sigma_rel,hits");
+  EXPECT_EQ(header.substr(header.rfind(",detection_score")),
+            ",detection_score,dimension_sigma_rel,corner_sigma_rel,hits,reprojection_error_rel");
 }
 
 TEST(CuboidRotationErrorTest, HalfTurnsAreTheSameBoxAndSmallTurnsCount) {

@@ -441,24 +441,54 @@ TEST(TrackerTest, TrackBornHalfTurnedIsTurnedBackWhenDetectionsAgreeAgainstIt) {
   }
 }
 
-TEST(BoxConfidenceTest, DiscountsTheScoreByTheLargestRelativeShapeStd) {
+TEST(BoxConfidenceTest, TheLogisticModelOfItsInputs) {
   const Eigen::Vector3d dims(0.5, 1.0, 2.0);
   // Width: 0.1 / 0.5 = 0.2 relative, depth 0.1 / 2 = 0.05; the height's std is ignored.
   const Eigen::Vector3d sigma(0.1, 5.0, 0.1);
-  EXPECT_NEAR(boxConfidence(0.8, dims, sigma, 1.0), 0.8 * std::exp(-0.2), 1e-12);
-  EXPECT_NEAR(boxConfidence(0.8, dims, sigma, 2.5), 0.8 * std::exp(-0.5), 1e-12);
-  EXPECT_DOUBLE_EQ(boxConfidence(0.8, dims, sigma, 0.0), 0.8);
-  EXPECT_EQ(boxConfidence(std::nan(""), dims, sigma, 1.0), 0.0);
-  EXPECT_EQ(boxConfidence(0.8, dims, Eigen::Vector3d(std::nan(""), 0, 0), 1.0), 0.0);
+  CuboidPose pose;
+  pose.valid = true;
+  pose.reprojection_error_px = 2.0;
+  const Eigen::Vector4d box(10, 20, 40, 60);  // diagonal 50 px
+  const ConfidenceInputs in = confidenceInputs(0.8, dims, sigma, pose, box, 9);
+  EXPECT_DOUBLE_EQ(in.shape_sigma_rel, 0.2);
+  EXPECT_DOUBLE_EQ(in.fit_error_rel, 0.04);
+  const ConfidenceWeights w{0.5, -2.0, -1.0, -0.5, -3.0};
+  const double z = 0.5 * std::log(0.8 / 0.2) - 2.0 * std::log(0.2) - 1.0 * std::log(0.04) - 0.5 * std::log(9.0) - 3.0;
+  EXPECT_NEAR(boxConfidence(in, w), 1.0 / (1.0 + std::exp(-z)), 1e-12);
+  // Weights 1, 0, 0, 0, 0: the detection score itself.
+  EXPECT_NEAR(boxConfidence(in, {1, 0, 0, 0, 0}), 0.8, 1e-12);
+  // The defaults rank a surer shape, a better fit and (at one shape std) a score higher.
+  const ConfidenceWeights d;
+  ConfidenceInputs better = in;
+  better.shape_sigma_rel = 0.1;
+  EXPECT_GT(boxConfidence(better, d), boxConfidence(in, d));
+  better = in;
+  better.fit_error_rel = 0.02;
+  EXPECT_GT(boxConfidence(better, d), boxConfidence(in, d));
+  better = in;
+  better.score = 0.9;
+  EXPECT_GT(boxConfidence(better, d), boxConfidence(in, d));
+  // A zero std or error is floored, not a log of 0; non-finite inputs give 0.
+  ConfidenceInputs exact = in;
+  exact.fit_error_rel = 0.0;
+  EXPECT_TRUE(std::isfinite(boxConfidence(exact, d)));
+  EXPECT_LT(boxConfidence(exact, d), 1.0);
+  ConfidenceInputs bad = in;
+  bad.score = std::nan("");
+  EXPECT_EQ(boxConfidence(bad, d), 0.0);
+  pose.valid = false;
+  EXPECT_EQ(boxConfidence(confidenceInputs(0.8, dims, sigma, pose, box, 9), d), 0.0);
+  EXPECT_EQ(boxConfidence(confidenceInputs(0.8, dims, Eigen::Vector3d(std::nan(""), 0, 0), CuboidPose{true}, box, 9), d),
+            0.0);
 }
 
 TEST(TrackerTest, ConfidenceFollowsTheFilteredShapeUncertainty) {
   const CameraIntrinsics cam = testCamera();
   int a, b;
   const SimObject object = crossingScene(5, &a, &b)[0];
-  for (double weight : {0.0, 1.0}) {
+  for (bool score_only : {true, false}) {
     CoreParams params;
-    params.confidence_dimension_weight = weight;
+    if (score_only) params.confidence = {1, 0, 0, 0, 0};
     Tracker tracker(params);
     std::mt19937 rng(4);
     std::vector<double> confidence;
@@ -466,16 +496,21 @@ TEST(TrackerTest, ConfidenceFollowsTheFilteredShapeUncertainty) {
       tracker.step({simulateDetection(cam, object, f, Noise(), true, rng)}, cam);
       ASSERT_EQ(tracker.tracks().size(), 1u);
       const Track& t = tracker.tracks()[0];
-      EXPECT_NEAR(t.confidence, boxConfidence(t.score, t.dimensions_rel, t.dimensions_sigma, weight), 1e-12);
-      EXPECT_LE(t.confidence, t.score);
+      ASSERT_TRUE(t.pose.valid);
+      EXPECT_NEAR(t.confidence,
+                  boxConfidence(confidenceInputs(t.score, t.dimensions_rel, t.dimensions_sigma, t.pose, t.box_px, t.hits),
+                                params.confidence),
+                  1e-12);
+      EXPECT_EQ(t.hits, f);
       confidence.push_back(t.confidence);
     }
-    if (weight == 0.0) {
-      EXPECT_DOUBLE_EQ(confidence.back(), 0.9);  // the detections' score
+    if (score_only) {
+      EXPECT_NEAR(confidence.back(), 0.9, 1e-9);  // the detections' score
     } else {
-      // The dimension filter grows surer with every view: confidence rises to the score.
+      // The dimension filter grows surer with every view, and so does the confidence.
       EXPECT_LT(confidence.front(), confidence.back());
-      EXPECT_LT(confidence.back(), 0.9);
+      EXPECT_GT(confidence.front(), 0.0);
+      EXPECT_LT(confidence.back(), 1.0);
     }
   }
 }

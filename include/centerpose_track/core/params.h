@@ -7,6 +7,19 @@ namespace centerpose_track {
 
 enum class AssociationMethod { kGreedy = 0, kHungarian = 1 };
 
+// logit(confidence) = score x logit(detection score) + shape x log(shape std / value)
+//   + fit x log(PnP RMS error / 2D box diagonal) + hits x log(matched frames) + bias.
+// hits < 0: the dimension filter's std shrinks with every fused view as if the
+// views' errors were independent, and the term takes back part of that.
+// {1, 0, 0, 0, 0}: the detection score alone.
+struct ConfidenceWeights {
+  double score = 0.553;
+  double shape = -2.602;
+  double fit = -1.155;
+  double hits = -1.029;
+  double bias = -7.602;
+};
+
 struct CoreParams {
   // --- Decoder (SPEC 2) ---
   int max_detections = 100;          // K: centre peaks kept after NMS
@@ -49,12 +62,13 @@ struct CoreParams {
   double confidence_c = 0.15;
   double pnp_min_confidence = 0.15;  // corners with k below are left out of PnP
   double output_min_mean_confidence = 0.25;  // tracks output only above this mean k
-  // Track::confidence = score x exp(-w x the largest relative std of width and
-  // depth): the output ranked by how sure its shape is too, since a wrong shape
-  // costs the 3D IoU most (not in the paper). Weight 1 was chosen on 12 tuning
-  // scenes (seeds 800000-800011, step-77732 model): AP@0.5 0.559 -> 0.579
-  // tracked, 0.566 -> 0.592 frame by frame. 0: the detection score alone.
-  double confidence_dimension_weight = 1.0;
+  // Track::confidence (boxConfidence; not in the paper): how likely the box is
+  // right, from what the tracker knows of it, since a high score alone does not
+  // make a good 3D box. Fitted by scripts/fit_confidence.py on the 48 tuning
+  // scenes (seeds 800000-800047; shipped model, flip_test alternate): AP@0.5
+  // there 0.7135 (score x exp(-shape std)) -> 0.7299; on the 48 held-out scenes
+  // 0.6976 -> 0.7224 (models/README.md).
+  ConfidenceWeights confidence;
 
   // --- PnP (SPEC 3) ---
   int pnp_min_corners = 4;

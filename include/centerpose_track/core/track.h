@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
 #include "centerpose_track/core/cuboid.h"
+#include "centerpose_track/core/params.h"
 
 namespace centerpose_track {
 
@@ -33,13 +35,43 @@ inline double shapeSigmaRel(const Eigen::Vector3d& dimensions_rel, const Eigen::
                   dimensions_sigma.z() / std::max(std::abs(dimensions_rel.z()), 1e-6));
 }
 
-// Confidence of a 3D box: the detection score discounted by its shape's
-// relative std, score x exp(-weight x shapeSigmaRel); 0 if either is not finite.
-inline double boxConfidence(double score, const Eigen::Vector3d& dimensions_rel,
-                            const Eigen::Vector3d& dimensions_sigma, double weight) {
-  const double rel = shapeSigmaRel(dimensions_rel, dimensions_sigma);
-  if (!std::isfinite(score) || !std::isfinite(rel)) return 0.0;
-  return score * std::exp(-weight * rel);
+// The 2D box's diagonal, px (at least 1).
+inline double boxDiagonalPx(const Eigen::Vector4d& box_px) {
+  return std::max(Eigen::Vector2d(box_px[2] - box_px[0], box_px[3] - box_px[1]).norm(), 1.0);
+}
+
+// What the confidence model reads of a box (ConfidenceWeights; the per-frame
+// CSV's columns detection_score, dimension_sigma_rel, reprojection_error_rel, hits).
+struct ConfidenceInputs {
+  double score = 0.0;            // detection score
+  double shape_sigma_rel = 0.0;  // shapeSigmaRel
+  double fit_error_rel = 0.0;    // PnP RMS reprojection error / boxDiagonalPx (NaN without a pose)
+  int hits = 1;                  // matched frames (a single detection: 1)
+};
+
+inline ConfidenceInputs confidenceInputs(double score, const Eigen::Vector3d& dimensions_rel,
+                                         const Eigen::Vector3d& dimensions_sigma, const CuboidPose& pose,
+                                         const Eigen::Vector4d& box_px, int hits) {
+  ConfidenceInputs in;
+  in.score = score;
+  in.shape_sigma_rel = shapeSigmaRel(dimensions_rel, dimensions_sigma);
+  in.fit_error_rel = pose.valid ? pose.reprojection_error_px / boxDiagonalPx(box_px)
+                                : std::numeric_limits<double>::quiet_NaN();
+  in.hits = hits;
+  return in;
+}
+
+// The confidence of a 3D box in (0, 1) (ConfidenceWeights); the std and the
+// error are floored at 1e-4 (a log of 0), hits at 1. 0 when an input is not
+// finite (a box without a pose has no fit error).
+inline double boxConfidence(const ConfidenceInputs& in, const ConfidenceWeights& w) {
+  constexpr double kFloor = 1e-4;
+  const double s = std::min(std::max(in.score, 1e-6), 1.0 - 1e-6);
+  if (!std::isfinite(in.score) || !std::isfinite(in.shape_sigma_rel) || !std::isfinite(in.fit_error_rel)) return 0.0;
+  const double z = w.score * std::log(s / (1.0 - s)) + w.shape * std::log(std::max(in.shape_sigma_rel, kFloor)) +
+                   w.fit * std::log(std::max(in.fit_error_rel, kFloor)) + w.hits * std::log(std::max(in.hits, 1)) +
+                   w.bias;
+  return 1.0 / (1.0 + std::exp(-z));
 }
 
 enum class TrackState { kTentative = 0, kConfirmed = 1, kCoasting = 2 };
@@ -48,7 +80,7 @@ struct Track {
   int id = -1;
   int class_id = 0;
   double score = 0.0;       // score of the last matched detection (drawn into the prior)
-  double confidence = 0.0;  // boxConfidence of score and the dimensions: ranks the outputs
+  double confidence = 0.0;  // boxConfidence (score, shape std, PnP fit, hits): ranks the outputs
   TrackState state = TrackState::kTentative;
   int age = 0;                 // frames since birth
   int hits = 0;                // frames with a matched detection

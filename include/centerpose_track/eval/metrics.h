@@ -124,12 +124,15 @@ double consistencyOfTrack(const std::vector<TimedBox>& boxes, int max_frame_gap 
 // What a method says of its own quality (NaN / -1 if unknown), for the
 // per-frame CSV only: the detection score before any discount, the largest
 // std over value of width and depth, the mean corner std over the 2D box
-// diagonal, and the track's matched frames.
+// diagonal, the track's matched frames, and the PnP's RMS reprojection error
+// over the box diagonal (the confidence model's inputs, ConfidenceInputs, and
+// scripts/fit_confidence.py's).
 struct SelfAssessment {
   double detection_score = std::numeric_limits<double>::quiet_NaN();
   double dimension_sigma_rel = std::numeric_limits<double>::quiet_NaN();
   double corner_sigma_rel = std::numeric_limits<double>::quiet_NaN();
   int hits = -1;
+  double reprojection_error_rel = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct EvalPrediction {
@@ -247,7 +250,7 @@ class ObjectronEvaluator {
   // Columns: sequence,method,frame,track_id,gt_id,score,iou,corner_error_norm,
   // azimuth_error_deg,elevation_error_deg,rotation_error_deg,translation_error_rel,
   // dimension_error_rel,translation_jitter_m,rotation_jitter_deg,detection_score,
-  // dimension_sigma_rel,corner_sigma_rel,hits
+  // dimension_sigma_rel,corner_sigma_rel,hits,reprojection_error_rel
   static std::string csvHeader();
   static std::string csvRow(const FrameRecord& record, const std::string& sequence_name, const std::string& method);
 
