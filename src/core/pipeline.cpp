@@ -110,6 +110,7 @@ void Pipeline::reset() {
 
 const std::string& Pipeline::modelName() const { return impl_->model_name; }
 cv::Size Pipeline::inputPx() const { return impl_->network->inputPx(); }
+bool Pipeline::usesSparseHeads() const { return impl_->network->usesSparseHeads(); }
 const std::vector<std::string>& Pipeline::classNames() const { return impl_->class_names; }
 const std::vector<Detection>& Pipeline::lastDetections() const { return impl_->detections; }
 

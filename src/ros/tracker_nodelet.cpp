@@ -46,10 +46,11 @@ class TrackerNodelet : public nodelet::Nodelet {
     if (!loadNodeParams(pnh, &params_, &error)) fail("bad parameter: " + error);
     pipeline_ = Pipeline::create(params_.pipeline, &error);
     if (!pipeline_) fail("cannot load the model: " + error);
-    NODELET_INFO("centerpose_track: model '%s' (%s, input %dx%d), category '%s', %s poses, flip test %s",
+    NODELET_INFO("centerpose_track: model '%s' (%s, input %dx%d, %s), category '%s', %s poses, flip test %s",
                  pipeline_->modelName().c_str(), params_.pipeline.model_path.c_str(), pipeline_->inputPx().width,
-                 pipeline_->inputPx().height, params_.category.c_str(),
-                 params_.object_height_m > 0 ? "metric" : "up-to-scale", flipTestName(params_.pipeline.flip_test));
+                 pipeline_->inputPx().height, pipeline_->usesSparseHeads() ? "front graph + sparse heads" : "whole graph",
+                 params_.category.c_str(), params_.object_height_m > 0 ? "metric" : "up-to-scale",
+                 flipTestName(params_.pipeline.flip_test));
 
     diagnostics_.setModelName(pipeline_->modelName());
     updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());

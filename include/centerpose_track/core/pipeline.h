@@ -61,6 +61,8 @@ class Pipeline {
 
   // The model's name (its description file's name without extension).
   const std::string& modelName() const;
+  // True when the network runs its front graph and the sparse heads.
+  bool usesSparseHeads() const;
   // The network input width x height, px (from the model description).
   cv::Size inputPx() const;
   // Category names by class id (from the model description).
