@@ -69,7 +69,6 @@ class WireReader {
   }
 
   std::string str() const { return std::string(reinterpret_cast<const char*>(p_), end_ - p_); }
-  const uint8_t* data() const { return p_; }
   size_t size() const { return size_t(end_ - p_); }
   // A fixed 32-bit field (wire type 5).
   bool fixed32(uint32_t* value) {
@@ -201,9 +200,8 @@ bool readFloatTensor(WireReader tensor, OnnxTensor* out, bool* type_ok) {
         if (sub.fixed32(&bits)) out->values.push_back(floatFromBits(bits)); else return false;
     } else if (field == 9 && wire == 2) {
       if (!tensor.bytes(&sub) || sub.size() % 4 != 0) return false;
-      for (size_t i = 0; i < sub.size(); i += 4)
-        raw.push_back(floatFromBits(uint32_t(sub.data()[i]) | uint32_t(sub.data()[i + 1]) << 8 |
-                                    uint32_t(sub.data()[i + 2]) << 16 | uint32_t(sub.data()[i + 3]) << 24));
+      while (!sub.done())
+        if (sub.fixed32(&bits)) raw.push_back(floatFromBits(bits)); else return false;
     } else if (!tensor.skip(wire)) {
       return false;
     }

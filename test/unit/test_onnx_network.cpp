@@ -390,6 +390,36 @@ std::string loadError(const std::string& onnx, const std::string& yaml) {
   return error;
 }
 
+// Float initializers by name: raw_data (what the onnx package writes, in the
+// shipped front graph) and packed float_data (a message written out by hand).
+TEST(OnnxGraphInfoTest, ReadsFloatInitializersByName) {
+  OnnxGraphInfo info;
+  std::string error;
+  const std::string front = std::string(CPT_SOURCE_DIR) + "/models/box_front.onnx";
+  ASSERT_TRUE(readOnnxGraphInfo(front, &info, &error, {"sparse_heads.out.bias", "no_such_tensor"})) << error;
+  ASSERT_EQ(info.tensors.size(), 1u);
+  const OnnxTensor& bias = info.tensors.at("sparse_heads.out.bias");
+  EXPECT_EQ(bias.dims, std::vector<int64_t>{144});
+  ASSERT_EQ(bias.values.size(), 144u);
+  EXPECT_EQ(bias.values[2 * 16 + 15], 0.0f);  // hps has 16 rows, reg (group 2) only 2: its padding is 0
+
+  // ModelProto{graph{initializer{dims: 2, 1; data_type: FLOAT; float_data: [1.5, -2]; name: "w"}}}.
+  const float values[2] = {1.5f, -2.0f};
+  std::string tensor = std::string("\x08\x02\x08\x01\x10\x01\x22\x08", 8);
+  tensor.append(reinterpret_cast<const char*>(values), 8);  // little-endian, as protobuf's fixed32
+  tensor += std::string("\x42\x01w", 3);
+  const std::string graph = std::string("\x2a", 1) + char(tensor.size()) + tensor;
+  const std::string model = std::string("\x3a", 1) + char(graph.size()) + graph;
+  const std::string path = (fs::temp_directory_path() / "cpt_float_data.onnx").string();
+  std::ofstream(path, std::ios::binary) << model;
+  OnnxGraphInfo hand;
+  ASSERT_TRUE(readOnnxGraphInfo(path, &hand, &error, {"w"})) << error;
+  ASSERT_EQ(hand.tensors.count("w"), 1u);
+  EXPECT_EQ(hand.tensors.at("w").dims, (std::vector<int64_t>{2, 1}));
+  EXPECT_EQ(hand.tensors.at("w").values, (std::vector<float>{1.5f, -2.0f}));
+  fs::remove(path);
+}
+
 TEST(OnnxNetworkLoadTest, MissingFilesAreNamed) {
   const std::string missing = kData + "no_such_model.onnx";
   std::string error = loadError(missing, kData + "tiny_cpt.yaml");

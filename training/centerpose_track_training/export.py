@@ -63,16 +63,20 @@ def strip_identity(onnx_path):
     return removed
 
 
-def export_onnx(net, onnx_path, input_size, opset=DEFAULT_OPSET):
-    """Writes the graph with inputs model.INPUT_NAMES and outputs named after the heads."""
-    wrapper = M.ExportWrapper(net, fuse_heads=True).eval()
+def _export_wrapper(wrapper, onnx_path, input_size, opset):
+    """torch.onnx.export of a wrapper (inputs model.INPUT_NAMES, outputs wrapper.names), Identity stripped."""
     inputs = M.example_inputs(input_size)
     os.makedirs(os.path.dirname(os.path.abspath(onnx_path)), exist_ok=True)
     with torch.no_grad():
-        torch.onnx.export(wrapper, inputs, onnx_path, input_names=list(M.INPUT_NAMES),
+        torch.onnx.export(wrapper.eval(), inputs, onnx_path, input_names=list(M.INPUT_NAMES),
                           output_names=wrapper.names, opset_version=opset, do_constant_folding=True)
     strip_identity(onnx_path)
     return onnx_path
+
+
+def export_onnx(net, onnx_path, input_size, opset=DEFAULT_OPSET):
+    """Writes the graph with inputs model.INPUT_NAMES and outputs named after the heads."""
+    return _export_wrapper(M.ExportWrapper(net, fuse_heads=True), onnx_path, input_size, opset)
 
 
 class FrontWrapper(torch.nn.Module):
@@ -125,13 +129,7 @@ def add_unused_initializers(onnx_path, arrays):
 def export_front_onnx(net, onnx_path, input_size, opset=DEFAULT_OPSET):
     """Writes the front graph (inputs model.INPUT_NAMES; outputs hm, hm_hp, features)
     with the sparse heads' weights as SPARSE_INITIALIZERS."""
-    wrapper = FrontWrapper(net).eval()
-    inputs = M.example_inputs(input_size)
-    os.makedirs(os.path.dirname(os.path.abspath(onnx_path)), exist_ok=True)
-    with torch.no_grad():
-        torch.onnx.export(wrapper, inputs, onnx_path, input_names=list(M.INPUT_NAMES),
-                          output_names=wrapper.names, opset_version=opset, do_constant_folding=True)
-    strip_identity(onnx_path)
+    _export_wrapper(FrontWrapper(net), onnx_path, input_size, opset)
     add_unused_initializers(onnx_path, sparse_head_arrays(net))
     return onnx_path
 
