@@ -66,8 +66,8 @@ inline ConfidenceInputs confidenceInputs(double score, const Eigen::Vector3d& di
 // finite (a box without a pose has no fit error).
 inline double boxConfidence(const ConfidenceInputs& in, const ConfidenceWeights& w) {
   constexpr double kFloor = 1e-4;
-  const double s = std::min(std::max(in.score, 1e-6), 1.0 - 1e-6);
   if (!std::isfinite(in.score) || !std::isfinite(in.shape_sigma_rel) || !std::isfinite(in.fit_error_rel)) return 0.0;
+  const double s = std::min(std::max(in.score, 1e-6), 1.0 - 1e-6);
   const double z = w.score * std::log(s / (1.0 - s)) + w.shape * std::log(std::max(in.shape_sigma_rel, kFloor)) +
                    w.fit * std::log(std::max(in.fit_error_rel, kFloor)) + w.hits * std::log(std::max(in.hits, 1)) +
                    w.bias;
