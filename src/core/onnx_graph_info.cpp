@@ -176,7 +176,6 @@ float floatFromBits(uint32_t bits) {
 // (packed or not). *type_ok is false for another data type.
 bool readFloatTensor(WireReader tensor, OnnxTensor* out, bool* type_ok) {
   uint64_t data_type = 1;
-  std::vector<float> raw;
   uint32_t field, wire;
   while (tensor.next(&field, &wire)) {
     WireReader sub(nullptr, nullptr);
@@ -194,20 +193,15 @@ bool readFloatTensor(WireReader tensor, OnnxTensor* out, bool* type_ok) {
     } else if (field == 4 && wire == 5) {
       if (!tensor.fixed32(&bits)) return false;
       out->values.push_back(floatFromBits(bits));
-    } else if (field == 4 && wire == 2) {  // packed float_data
-      if (!tensor.bytes(&sub)) return false;
-      while (!sub.done())
-        if (sub.fixed32(&bits)) out->values.push_back(floatFromBits(bits)); else return false;
-    } else if (field == 9 && wire == 2) {
+    } else if ((field == 4 || field == 9) && wire == 2) {  // packed float_data, or raw_data (never both)
       if (!tensor.bytes(&sub) || sub.size() % 4 != 0) return false;
       while (!sub.done())
-        if (sub.fixed32(&bits)) raw.push_back(floatFromBits(bits)); else return false;
+        if (sub.fixed32(&bits)) out->values.push_back(floatFromBits(bits)); else return false;
     } else if (!tensor.skip(wire)) {
       return false;
     }
   }
   *type_ok = data_type == 1;  // TensorProto.FLOAT
-  if (!raw.empty()) out->values = std::move(raw);
   return tensor.ok();
 }
 

@@ -291,19 +291,12 @@ Heads OnnxNetwork::runNet(const NetworkInputs& in, InferenceStats* stats) {
   checkInputs(in);
   const bool mirror_only = flip_test_ == FlipTest::kAlternate && passes_++ % 2 == 1;
   const bool both = flip_test_ == FlipTest::kAverage;
-  const bool sparse = usesSparseHeads();
-  cv::Mat features, features_mirrored;
-  // The sparse heads of one pass, at the cells its own heatmaps mark.
-  auto completeOnePass = [&](Heads* heads, const cv::Mat& f) {
-    const Clock::time_point t = Clock::now();
-    cell_mask_.assign(cell_mask_.size(), kCellNone);
-    SparseHeads::markCells(*heads, sparse_cells_, false, &cell_mask_);
-    sparse_.evaluate(f, cell_mask_, false, heads);
-    stats->copy_ms += msSince(t);
-  };
+  cv::Mat features, features_mirrored;  // filled by the front graph only
   if (!mirror_only && !both) {
-    Heads heads = runNetOnce(net_, in, stats, sparse ? &features : nullptr);
-    if (sparse) completeOnePass(&heads, features);
+    Heads heads = runNetOnce(net_, in, stats, &features);
+    const Clock::time_point sparse_start = Clock::now();
+    addSparseHeads(&heads, features);
+    stats->copy_ms += msSince(sparse_start);
     return heads;
   }
   // The mirrored pass: every input mirrored the same way, the corner priors
@@ -319,8 +312,8 @@ Heads OnnxNetwork::runNet(const NetworkInputs& in, InferenceStats* stats) {
   }
   const double mirror_ms = msSince(start);
   if (mirror_only) {
-    Heads heads_mirrored = runNetOnce(net_, mirrored, stats, sparse ? &features : nullptr);
-    if (sparse) completeOnePass(&heads_mirrored, features);
+    Heads heads_mirrored = runNetOnce(net_, mirrored, stats, &features);
+    addSparseHeads(&heads_mirrored, features);
     Heads heads = unmirrorHeads(heads_mirrored);
     stats->copy_ms = msSince(start) - stats->forward_ms;  // mirror, copy, sparse heads, map back
     return heads;
@@ -331,27 +324,28 @@ Heads OnnxNetwork::runNet(const NetworkInputs& in, InferenceStats* stats) {
   // pass throws, the future's destructor still waits for the mirrored one.
   const Clock::time_point forward_start = Clock::now();
   InferenceStats second;
-  std::future<Heads> pending = std::async(std::launch::async, [&] {
-    return runNetOnce(mirror_net_, mirrored, &second, sparse ? &features_mirrored : nullptr);
-  });
-  Heads heads = runNetOnce(net_, in, stats, sparse ? &features : nullptr);
+  std::future<Heads> pending =
+      std::async(std::launch::async, [&] { return runNetOnce(mirror_net_, mirrored, &second, &features_mirrored); });
+  Heads heads = runNetOnce(net_, in, stats, &features);
   Heads heads_mirrored = pending.get();
   const double both_ms = msSince(forward_start);
   const Clock::time_point merge_start = Clock::now();
-  if (sparse) {
-    // Both passes at one set of cells: where either pass's heatmaps pass the
-    // thresholds, which holds wherever their average does.
-    cell_mask_.assign(cell_mask_.size(), kCellNone);
-    SparseHeads::markCells(heads, sparse_cells_, false, &cell_mask_);
-    SparseHeads::markCells(heads_mirrored, sparse_cells_, true, &cell_mask_);
-    sparse_.evaluate(features, cell_mask_, false, &heads);
-    sparse_.evaluate(features_mirrored, cell_mask_, true, &heads_mirrored);
-  }
+  addSparseHeads(&heads, features, &heads_mirrored, features_mirrored);
   averageWithMirrored(&heads, heads_mirrored);
   stats->forward_ms = both_ms - stats->copy_ms;  // wall clock of the two passes
   stats->copy_ms += mirror_ms + msSince(merge_start);
   stats->nonfinite_count += second.nonfinite_count;
   return heads;
+}
+
+void OnnxNetwork::addSparseHeads(Heads* heads, const cv::Mat& features, Heads* mirrored,
+                                 const cv::Mat& mirrored_features) {
+  if (!usesSparseHeads()) return;
+  cell_mask_.assign(size_t(heads->height) * heads->width, kCellNone);
+  SparseHeads::markCells(*heads, sparse_cells_, false, &cell_mask_);
+  if (mirrored) SparseHeads::markCells(*mirrored, sparse_cells_, true, &cell_mask_);
+  sparse_.evaluate(features, cell_mask_, false, heads);
+  if (mirrored) sparse_.evaluate(mirrored_features, cell_mask_, true, mirrored);
 }
 
 void OnnxNetwork::checkInputs(const NetworkInputs& in) const {

@@ -103,9 +103,7 @@ Eigen::Vector4d parsePlane(const std::string& text) {
 // "S,D,F,H,B" -> ConfidenceWeights; throws std::invalid_argument otherwise.
 ConfidenceWeights confidenceWeightsFrom(const std::string& text) {
   std::vector<double> v;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) v.push_back(std::stod(item));
+  for (const std::string& item : splitList(text)) v.push_back(std::stod(item));
   if (v.size() != 5) throw std::invalid_argument("--confidence-weights takes 5 numbers: score,shape,fit,hits,bias");
   return {v[0], v[1], v[2], v[3], v[4]};
 }

@@ -107,10 +107,16 @@ class OnnxNetwork {
   // std::runtime_error with the model's name.
   Heads runNet(const NetworkInputs& inputs, InferenceStats* stats);
   // One pass of `net`; safe to run on net_ and mirror_net_ at the same time.
-  // With sparse heads, *features gets the front graph's feature map and the
-  // heads are hm and hm_hp only.
+  // With sparse heads, *features (when given) gets the front graph's feature map
+  // and the heads are hm and hm_hp only; otherwise *features is left alone.
   Heads runNetOnce(cv::dnn::Net& net, const NetworkInputs& inputs, InferenceStats* stats,
                    cv::Mat* features = nullptr) const;
+  // With sparse heads, adds them to one pass's heads; with `mirrored` (the
+  // mirrored pass of kAverage), to both at one set of cells: where either pass's
+  // heatmaps pass the thresholds, which holds wherever their average does.
+  // Does nothing with the whole graph.
+  void addSparseHeads(Heads* heads, const cv::Mat& features, Heads* mirrored = nullptr,
+                      const cv::Mat& mirrored_features = cv::Mat());
   // Throws std::invalid_argument naming the input whose blob has the wrong shape.
   void checkInputs(const NetworkInputs& inputs) const;
 
