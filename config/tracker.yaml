@@ -66,6 +66,12 @@ categories:
     new_thresh: 0.3
 
 # --- Tracking core (SPEC sections 2, 4, 5); every key is optional ----------
+# One pixel unit: every pixel constant below is in NETWORK-INPUT pixels
+# ("input px": the pixels of the 256 px letterboxed image the network sees),
+# so that a scene gives the same tracks at any camera resolution; the node
+# converts them to image pixels once per image size. Head-map constants are in
+# head cells (4 input px). The defaults were tuned on 320 x 240 frames (0.8
+# input px per image px): SPEC's a = 9, b = 3 image px there are 7.2, 2.4 here.
 core:
   # Decoder (SPEC 2)
   max_detections: 100          # centre peaks kept after NMS (K)
@@ -85,14 +91,14 @@ core:
   half_turn_track_after: 3     # ... but after that many in a row the track is turned instead (0: never)
   new_thresh: 0.3              # a detection starts a track above this score
   max_age: 5                   # frames a track coasts unmatched before it dies
-  confirm_hits: 2              # matched frames before a track is CONFIRMED
-  velocity_variance_px2: 20.0  # R of the corner velocity measurement [px^2]
-  process_noise_px2: 0.05      # Kalman process noise Q (position, velocity) [px^2]; lower (0.01) = smoother for a static scene and steady camera, higher = follows a fast camera
-  confidence_a: 9.0            # corner confidence k(sigma) (SPEC 4.7): k = 0 at a [px]
-  confidence_b: 3.0            #   k = 1 - c at b [px]
+  confirm_hits: 2              # matched frames before a track is CONFIRMED (a track is published from the frame of its confirm_hits-th detection)
+  velocity_variance_px2: 12.8  # R of the corner velocity measurement [input px^2]
+  process_noise_px2: 0.032     # Kalman process noise Q (position, velocity) [input px^2]; lower (0.0064) = smoother for a static scene and steady camera, higher = follows a fast camera
+  confidence_a: 7.2            # corner confidence k(sigma) (SPEC 4.7): k = 0 at a [input px]
+  confidence_b: 2.4            #   k = 1 - c at b [input px]
   confidence_c: 0.15
   pnp_min_confidence: 0.15     # corners below this k are left out of PnP
-  output_min_mean_confidence: 0.25  # a track is published only above this mean k
+  output_min_mean_confidence: 0.25  # a confirmed track is published only above this mean k
   # The published confidence (ranks the boxes; not in the paper), a logistic model:
   # logit(c) = w_score logit(score) + w_shape log(shape std / value) + w_fit log(PnP error / box
   # diagonal) + w_hits log(matched frames) + bias, fitted by scripts/fit_confidence.py on tuning
@@ -105,6 +111,7 @@ core:
   # PnP (SPEC 3)
   pnp_min_corners: 4           # fewer valid corners: no pose
   pnp_epnp_below: 6            # EPnP start below this many corners
+  pnp_retry_rms_px: 1.6        # a PnP fit worse than max(this, 3 x the corners' std) tries other starts [input px]
   pnp_refine_dimensions: false  # estimate width and depth with the pose from the corners (prior: the dimension filter); helps only with cuboid-consistent corners
   # Prior heatmaps (SPEC 5)
   prior_min_score: 0.1         # tracks drawn into the prior at or above this score

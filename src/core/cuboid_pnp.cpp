@@ -187,7 +187,7 @@ CuboidPose CuboidPnP::solve(const CornerArray& corner_px, const CornerArray& sig
     c.spread_px += (Eigen::Vector2d(c.image[k].x, c.image[k].y) - mean_px).squaredNorm() / c.n;
   c.spread_px = std::sqrt(c.spread_px);
   // A result this far off is a wrong basin, worth a second start.
-  const double retry_rms_px = std::max(2.0, 3.0 * std::sqrt(sum_var / c.n));
+  const double retry_rms_px = std::max(retry_rms_px_, 3.0 * std::sqrt(sum_var / c.n));
 
   const cv::Mat K(camera.K());
   const cv::Mat dist = camera.distortionCoeffs();

@@ -37,10 +37,33 @@ cv::Mat Letterbox::imageToInputAffine() const {
   return (cv::Mat_<double>(2, 3) << scale_, 0.0, shift_.x(), 0.0, scale_, shift_.y());
 }
 
+int Letterbox::pyramidLevels() const {
+  int levels = 0;
+  // A linear warp that shrinks by more than 2 skips source pixels (aliasing).
+  for (double s = scale_; s < 0.5; s *= 2.0) ++levels;
+  return levels;
+}
+
+void Letterbox::warpToInput(const cv::Mat& image, cv::Mat* input, cv::Mat* scratch) const {
+  const int levels = pyramidLevels();
+  const cv::Mat* source = &image;
+  cv::Mat next;
+  for (int k = 0; k < levels; ++k) {
+    // Ping-pong between the two buffers (pyrDown cannot work in place).
+    cv::Mat& dst = (k % 2 == 0) ? *scratch : next;
+    cv::pyrDown(*source, dst);
+    source = &dst;
+  }
+  // Level pixel u is image pixel 2^levels u: the same affine, scaled.
+  cv::Mat affine = imageToInputAffine();
+  affine.at<double>(0, 0) *= double(1 << levels);
+  affine.at<double>(1, 1) *= double(1 << levels);
+  cv::warpAffine(*source, *input, affine, input_px_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+}
+
 cv::Mat Letterbox::warpToInput(const cv::Mat& image) const {
-  cv::Mat input;
-  cv::warpAffine(image, input, imageToInputAffine(), input_px_, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
-                 cv::Scalar::all(0));
+  cv::Mat input, scratch;
+  warpToInput(image, &input, &scratch);
   return input;
 }
 

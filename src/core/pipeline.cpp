@@ -76,7 +76,7 @@ const std::vector<Track>& Pipeline::process(const cv::Mat& bgr, const CameraIntr
   p.detections = p.decoder.decode(heads, letterbox);
   const Clock::time_point t2 = Clock::now();
   // SPEC 4.3-4.8: associate, filter, PnP.
-  const std::vector<Track>& tracks = p.tracker.step(p.detections, camera);
+  const std::vector<Track>& tracks = p.tracker.step(p.detections, camera, letterbox);
   const Clock::time_point t3 = Clock::now();
   // SPEC 4.1 / 5, for the next frame: the prior heatmaps of every live track.
   if (p.config.use_prior_heatmaps && p.network->isTracking()) {

@@ -1,5 +1,6 @@
 // Network input preparation, SPEC section 1: one warpAffine (the Letterbox's
-// affine, linear, black border) and one fused pass that normalises and
+// affine, linear, black border; after pyrDown halvings for frames over twice
+// the input size) and one fused pass that normalises and
 // transposes HWC uint8 into the NCHW float blob.
 #include "centerpose_track/core/preprocess.h"
 
@@ -73,9 +74,8 @@ void Preprocessor::run(const cv::Mat& image_bgr, cv::Mat* blob) {
   if (letterbox_.imageWidth() != image_bgr.cols || letterbox_.imageHeight() != image_bgr.rows) {
     letterbox_ = letterboxFor(image_bgr.cols, image_bgr.rows);
   }
-  // Same flags as Letterbox::warpToInput, into a reused buffer.
-  cv::warpAffine(image_bgr, warped_, letterbox_.imageToInputAffine(), input_px_, cv::INTER_LINEAR,
-                 cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  // Anti-aliased for large frames (Letterbox::warpToInput), into reused buffers.
+  letterbox_.warpToInput(image_bgr, &warped_, &pyramid_);
 
   // 2. Normalise + HWC -> CHW in one pass.
   const int width = input_px_.width, height = input_px_.height;

@@ -65,14 +65,26 @@ Eigen::Vector2d meanVelocity(const CornerKalmanFilter& kf) {
 
 }  // namespace
 
-Tracker::Tracker(const CoreParams& params) : params_(params), pnp_(params) {}
+Tracker::Tracker(const CoreParams& params)
+    : input_px_params_(params), params_(inImagePx(params, 1.0)), pnp_(params_) {}
+
+void Tracker::usePixelScale(const Letterbox& letterbox) {
+  const double scale = 1.0 / letterbox.inputPerImagePx();
+  if (scale == image_px_per_input_px_) return;
+  reset();
+  image_px_per_input_px_ = scale;
+  params_ = inImagePx(input_px_params_, scale);
+  pnp_ = CuboidPnP(params_);
+}
 
 void Tracker::reset() {
   tracks_.clear();
   filters_.clear();
 }
 
-const std::vector<Track>& Tracker::step(const std::vector<Detection>& detections, const CameraIntrinsics& camera) {
+const std::vector<Track>& Tracker::step(const std::vector<Detection>& detections, const CameraIntrinsics& camera,
+                                        const Letterbox& letterbox) {
+  usePixelScale(letterbox);
   // SPEC 4.3: associate with the tracks' previous-frame state.
   gates_.clear();
   for (size_t t = 0; t < tracks_.size(); ++t)
@@ -153,7 +165,8 @@ void Tracker::updateMatched(Track& track, TrackFilters& filters, const Detection
   track.age += 1;
   track.hits += 1;
   track.consecutive_misses = 0;
-  track.state = track.hits >= params_.confirm_hits ? TrackState::kConfirmed : TrackState::kTentative;
+  track.confirmed = track.confirmed || track.hits >= params_.confirm_hits;
+  track.state = track.confirmed ? TrackState::kConfirmed : TrackState::kTentative;
 }
 
 // The same box labelled after a half turn about its up axis: corner i takes
@@ -189,7 +202,8 @@ void Tracker::birth(const Detection& detection, const CameraIntrinsics& camera) 
   track.id = next_id_++;
   track.class_id = detection.class_id;
   track.score = detection.score;
-  track.state = params_.confirm_hits <= 1 ? TrackState::kConfirmed : TrackState::kTentative;
+  track.confirmed = params_.confirm_hits <= 1;
+  track.state = track.confirmed ? TrackState::kConfirmed : TrackState::kTentative;
   track.age = 1;
   track.hits = 1;
   track.center_px = detection.center_px;
@@ -213,7 +227,9 @@ void Tracker::birth(const Detection& detection, const CameraIntrinsics& camera) 
   refresh(tracks_.back(), filters_.back(), camera);
 }
 
-void Tracker::initialise(const std::vector<TrackInit>& inits, const CameraIntrinsics& camera) {
+void Tracker::initialise(const std::vector<TrackInit>& inits, const CameraIntrinsics& camera,
+                         const Letterbox& letterbox) {
+  usePixelScale(letterbox);
   reset();
   for (const TrackInit& init : inits) {
     Keypoints2d keypoints_px;
@@ -223,6 +239,7 @@ void Tracker::initialise(const std::vector<TrackInit>& inits, const CameraIntrin
     track.class_id = init.class_id;
     track.score = init.score;
     track.state = TrackState::kConfirmed;
+    track.confirmed = true;
     track.age = 1;
     track.hits = 1;
     Eigen::Vector2d lo = keypoints_px[1], hi = keypoints_px[1];
@@ -291,8 +308,9 @@ void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsic
                                                     track.pose, track.box_px, track.hits),
                                    p.confidence);
 
+  // A tentative track (fewer than confirm_hits detections) is not out yet.
   const double mean_k = sum_k / kNumCorners;
-  track.output = track.pose.valid && mean_k > p.output_min_mean_confidence;
+  track.output = track.confirmed && track.pose.valid && mean_k > p.output_min_mean_confidence;
 
   // Reprojected keypoints (what the prior renderer draws); without a pose, the
   // filtered corners and the box centre.
@@ -305,10 +323,12 @@ void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsic
   }
 }
 
-CuboidPose solveDetection(const Detection& detection, const CameraIntrinsics& camera, const CoreParams& params,
-                          Eigen::Vector3d* dimensions_rel, Eigen::Vector3d* dimensions_sigma) {
+CuboidPose solveDetection(const Detection& detection, const CameraIntrinsics& camera, const Letterbox& letterbox,
+                          const CoreParams& input_px_params, Eigen::Vector3d* dimensions_rel,
+                          Eigen::Vector3d* dimensions_sigma) {
   CornerMask use;
   use.fill(true);
+  const CoreParams params = inImagePx(input_px_params, 1.0 / letterbox.inputPerImagePx());
   const CuboidPnP pnp(params);
   CuboidPose pose = pnp.solve(detection.corner_px, detection.corner_sigma_px, use, detection.dimensions_rel, camera);
   Eigen::Vector3d dims = detection.dimensions_rel, sigma = detection.dimensions_sigma;

@@ -298,12 +298,12 @@ std::vector<TrackInit> groundTruthInits(const Sequence& sequence, const Sequence
 }
 
 std::vector<TrackInit> detectionInits(const std::vector<Detection>& detections, const CameraIntrinsics& camera,
-                                      const CoreParams& core) {
+                                      const Letterbox& letterbox, const CoreParams& core) {
   std::vector<TrackInit> inits;
   for (const Detection& d : detections) {
     if (d.score <= core.new_thresh) continue;
     TrackInit init;
-    const CuboidPose pose = solveDetection(d, camera, core, &init.dimensions_rel, &init.dimensions_sigma);
+    const CuboidPose pose = solveDetection(d, camera, letterbox, core, &init.dimensions_rel, &init.dimensions_sigma);
     if (!pose.valid) continue;
     init.class_id = d.class_id;
     init.T_camera_object = pose.T_camera_object;
@@ -319,12 +319,13 @@ std::vector<TrackInit> detectionInits(const std::vector<Detection>& detections, 
 }
 
 std::vector<EvalPrediction> detectionPredictions(const std::vector<Detection>& detections,
-                                                 const CameraIntrinsics& camera, const CoreParams& core) {
+                                                 const CameraIntrinsics& camera, const Letterbox& letterbox,
+                                                 const CoreParams& core) {
   std::vector<EvalPrediction> out;
   for (const Detection& d : detections) {
     EvalPrediction p;
     Eigen::Vector3d dimensions_rel, dimensions_sigma;
-    const CuboidPose pose = solveDetection(d, camera, core, &dimensions_rel, &dimensions_sigma);
+    const CuboidPose pose = solveDetection(d, camera, letterbox, core, &dimensions_rel, &dimensions_sigma);
     // Ranked as the tracker ranks its tracks (Track::confidence), as one view.
     const ConfidenceInputs in = confidenceInputs(d.score, dimensions_rel, dimensions_sigma, pose, d.box_px, 1);
     if (!toPrediction(-1, boxConfidence(in, core.confidence), pose, dimensions_rel, camera, &p)) continue;
@@ -371,14 +372,14 @@ bool runSequence(const RunSpec& run, const Sequence& sequence, const std::string
     std::vector<TrackInit> inits;
     if (run.init == InitMode::kFirstFrameDetection) {
       if (!network->inferDetector(0, &heads, error)) return false;
-      inits = detectionInits(decoder.decode(heads, letterbox), camera, core);
+      inits = detectionInits(decoder.decode(heads, letterbox), camera, letterbox, core);
     } else {
       std::mt19937 rng(options.noisy_init.seed + seed);
       const bool noisy = run.init == InitMode::kNoisyGroundTruth;
       inits = groundTruthInits(sequence, sequence.frames[0], options.min_visible,
                                noisy ? &options.noisy_init : nullptr, &rng);
     }
-    tracker.initialise(inits, camera);
+    tracker.initialise(inits, camera, letterbox);
     if (feed_prior) {
       renderer.render(tracker.tracks(), letterbox, &prior);
       has_prior = true;
@@ -392,10 +393,10 @@ bool runSequence(const RunSpec& run, const Sequence& sequence, const std::string
     const std::vector<Detection> detections = decoder.decode(heads, letterbox);
     std::vector<EvalPrediction> predictions;
     if (frame_by_frame) {
-      predictions = detectionPredictions(detections, camera, core);
+      predictions = detectionPredictions(detections, camera, letterbox, core);
     } else {
       // SPEC 4.3-4.8, then SPEC 5 for the next frame.
-      const std::vector<Track>& tracks = tracker.step(detections, camera);
+      const std::vector<Track>& tracks = tracker.step(detections, camera, letterbox);
       predictions = trackPredictions(tracks, camera);
       if (feed_prior) {
         renderer.render(tracks, letterbox, &prior);

@@ -59,7 +59,10 @@ SequenceRenderer::SequenceRenderer(const RenderOptions& options, uint64_t seed) 
   // 1. Objects, 2. camera path around them, 3. room around the path, light, textures.
   scene_ = sampleObjects(scene_options, rng);
   TrajectoryOptions path;
-  path.vertical_fov_rad = 2.0 * std::atan(0.5 * camera.height / camera.fy);
+  // Framed for a 4:3 view of the same horizontal field of view, whatever the
+  // aspect: one seed is one scene at any size (a 16:9 frame sees a band of the
+  // 4:3 one), since every later draw follows from the path.
+  path.vertical_fov_rad = 2.0 * std::atan(0.5 * (0.75 * camera.width) / camera.fy);
   path.jitter_scale = options_.jitter_scale;
   path.static_camera = options_.static_camera;
   trajectory_ = CameraTrajectory(scene_.centre_world, scene_.radius_m, path, rng);

@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include <sensor_msgs/distortion_models.h>
 #include <sensor_msgs/image_encodings.h>
 #include <tf2_eigen/tf2_eigen.h>
 
@@ -46,7 +47,34 @@ std::string checkInput(const sensor_msgs::Image& image, const sensor_msgs::Camer
   if (!(std::isfinite(fx) && std::isfinite(fy) && fx > 0.0 && fy > 0.0))
     return std::string("CameraInfo ") + (input_is_rectified ? "P" : "K") +
            " has a zero or invalid focal length (uncalibrated camera?)";
-  return "";
+  const auto& K = input_is_rectified ? std::vector<double>(info.P.begin(), info.P.end())
+                                     : std::vector<double>(info.K.begin(), info.K.end());
+  for (double k : K)
+    if (!std::isfinite(k)) return std::string("CameraInfo ") + (input_is_rectified ? "P" : "K") + " is not finite";
+  return input_is_rectified ? "" : checkDistortion(info);
+}
+
+std::string checkDistortion(const sensor_msgs::CameraInfo& info) {
+  namespace dm = sensor_msgs::distortion_models;
+  for (double d : info.D)
+    if (!std::isfinite(d)) return "CameraInfo D has a non-finite coefficient";
+  bool all_zero = true;
+  for (double d : info.D) all_zero = all_zero && d == 0.0;
+  const std::string& model = info.distortion_model;
+  const size_t n = info.D.size();
+  // The core projects with OpenCV's radial-tangential model (k1 k2 p1 p2 [k3
+  // [k4 k5 k6]]): plumb_bob and rational_polynomial are that model.
+  if (model == dm::PLUMB_BOB && (n == 4 || n == 5)) return "";
+  if (model == dm::RATIONAL_POLYNOMIAL && n == 8) return "";
+  if (all_zero && (model.empty() || model == dm::PLUMB_BOB || model == dm::RATIONAL_POLYNOMIAL)) return "";
+  if (model == dm::EQUIDISTANT)
+    return "distortion_model 'equidistant' (fisheye) is not supported: rectify the image (image_proc) and set "
+           "input_is_rectified: true";
+  if (model == dm::PLUMB_BOB || model == dm::RATIONAL_POLYNOMIAL)
+    return "distortion_model '" + model + "' needs " + (model == dm::PLUMB_BOB ? "4 or 5" : "8") +
+           " coefficients in D, got " + std::to_string(n);
+  return "unsupported distortion_model '" + model + "' (expected plumb_bob or rational_polynomial; " +
+         "or rectify the image and set input_is_rectified: true)";
 }
 
 Eigen::Matrix<double, 6, 6> scaleCovariance(const Eigen::Matrix<double, 6, 6>& covariance, double scale) {

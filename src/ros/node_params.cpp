@@ -47,6 +47,7 @@ void readCoreParams(const ros::NodeHandle& core, CoreParams* p) {
   read(core, "confidence_bias", &p->confidence.bias);
   read(core, "pnp_min_corners", &p->pnp_min_corners);
   read(core, "pnp_epnp_below", &p->pnp_epnp_below);
+  read(core, "pnp_retry_rms_px", &p->pnp_retry_rms_px);
   read(core, "pnp_refine_dimensions", &p->pnp_refine_dimensions);
   read(core, "prior_min_score", &p->prior_min_score);
   read(core, "prior_min_overlap", &p->prior_min_overlap);

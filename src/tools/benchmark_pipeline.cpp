@@ -118,7 +118,7 @@ int main(int argc, char** argv) {
   const Letterbox letterbox = network->letterbox();
   const Decoder decoder(options.core);
   const PriorRenderer renderer(options.core);
-  const CuboidPnP pnp(options.core);
+  const CuboidPnP pnp(inImagePx(options.core, 1.0 / letterbox.inputPerImagePx()));
 
   // One pass: a fresh tracker and network state, frames in order.
   auto pass = [&](int frames, Pass* out) -> bool {
@@ -144,7 +144,7 @@ int main(int argc, char** argv) {
       double track_ms = 0.0, pnp_ms = 0.0, render_ms = 0.0;
       if (full) {
         const Clock::time_point t_track = Clock::now();
-        const std::vector<Track>& tracks = tracker.step(detections, camera);
+        const std::vector<Track>& tracks = tracker.step(detections, camera, letterbox);
         track_ms = msSince(t_track);
         // The PnP share of track: the same solves again, warm-started as the tracker does.
         const Clock::time_point t_pnp = Clock::now();
@@ -164,7 +164,7 @@ int main(int argc, char** argv) {
         render_ms = msSince(t_render);
       } else {
         const Clock::time_point t_pnp = Clock::now();
-        for (const Detection& d : detections) solveDetection(d, camera, options.core);
+        for (const Detection& d : detections) solveDetection(d, camera, letterbox, options.core);
         pnp_ms = msSince(t_pnp);
       }
       sum["preprocess"] += preprocess_ms;

@@ -51,7 +51,7 @@ void usage() {
          "  --noisy-trans-m M     translation std per axis (default 0.03)\n"
          "  --noisy-seed S        (default 7)\n"
          " tracker (CoreParams, SPEC 4; defaults as in params.h):\n"
-         "  --process-noise PX2   Kalman process noise Q\n"
+         "  --process-noise PX2   Kalman process noise Q [network-input px^2]\n"
          "  --relabel 0|1         relabel detections turned half a turn against their track (default 1)\n"
          "  --half-turn-track-after N  turn the track instead after N such detections in a row (default 3; 0: never)\n"
          "  --refine-dims 0|1     width and depth refined with the pose (default 0)\n"
@@ -60,6 +60,7 @@ void usage() {
          "  --dimension-filter 0|1  fused dimensions of the track, or the last detection's (default 1)\n"
          "  --vis-thresh F        detection score threshold\n"
          "  --new-thresh F        track birth threshold\n"
+         "  --confirm-hits N      detections before a track is confirmed and output (default 2)\n"
          "  --hm-hp-thresh F      heatmap corner score threshold (above 1: displacement corners only)\n"
          "  --association NAME    greedy or hungarian\n"
          " simulated network:\n"
@@ -166,6 +167,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--dimension-filter") r.core.use_dimension_filter = std::stoi(value()) != 0;
     else if (a == "--vis-thresh") r.core.vis_thresh = std::stod(value());
     else if (a == "--new-thresh") r.core.new_thresh = std::stod(value());
+    else if (a == "--confirm-hits") r.core.confirm_hits = std::stoi(value());
     else if (a == "--hm-hp-thresh") r.core.hm_hp_thresh = std::stod(value());
     else if (a == "--association") r.core.association = value() == "hungarian" ? AssociationMethod::kHungarian : AssociationMethod::kGreedy;
     else if (a == "-h" || a == "--help") return false;

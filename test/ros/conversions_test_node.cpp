@@ -3,9 +3,12 @@
 // checks, intrinsics from image_geometry, markers, the demo evaluation.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <ros/ros.h>
 #include <tf2_eigen/tf2_eigen.h>
 
+#include "centerpose_track/core/cuboid_pnp.h"
 #include "centerpose_track/ros/conversions.h"
 #include "centerpose_track/ros/demo_evaluation.h"
 #include "centerpose_track/ros/visualization.h"
@@ -127,6 +130,88 @@ TEST(ConversionsTest, CheckInputNamesTheProblem) {
   sensor_msgs::CameraInfo other = info;
   other.width = 640;
   EXPECT_NE(checkInput(image, other, false).find("differs"), std::string::npos);
+}
+
+TEST(ConversionsTest, CheckDistortionTakesTheRadialTangentialModelsAndRejectsTheRest) {
+  sensor_msgs::Image image;
+  image.width = 320, image.height = 240, image.encoding = "bgr8";
+  auto with = [](const std::string& model, std::vector<double> D) {
+    sensor_msgs::CameraInfo info = makeInfo();
+    info.distortion_model = model;
+    info.D = std::move(D);
+    return info;
+  };
+  EXPECT_EQ(checkInput(image, with("plumb_bob", {0.1, -0.05, 0.001, 0.002, 0.01}), false), "");
+  EXPECT_EQ(checkInput(image, with("plumb_bob", {0.1, -0.05, 0.001, 0.002}), false), "");
+  EXPECT_EQ(checkInput(image, with("rational_polynomial", {0.1, -0.05, 0, 0, 0.01, 0.1, -0.02, 0.003}), false), "");
+  EXPECT_EQ(checkInput(image, with("", {}), false), "");
+  EXPECT_EQ(checkInput(image, with("", {0, 0, 0, 0, 0}), false), "");
+  const std::string fisheye = checkInput(image, with("equidistant", {0.1, 0.01, -0.002, 0.0005}), false);
+  EXPECT_NE(fisheye.find("equidistant"), std::string::npos) << fisheye;
+  EXPECT_NE(fisheye.find("input_is_rectified"), std::string::npos) << fisheye;
+  EXPECT_EQ(checkInput(image, with("equidistant", {0.1, 0.01, -0.002, 0.0005}), true), "");  // D unused
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(checkInput(image, with("plumb_bob", {0.1, nan, 0, 0, 0}), false).find("non-finite"), std::string::npos);
+  EXPECT_NE(checkInput(image, with("rational_polynomial", {0.1, 0, 0, 0, 0}), false).find("8 coefficients"),
+            std::string::npos);
+  EXPECT_NE(checkInput(image, with("plumb_bob", {0.1, 0, 0}), false).find("4 or 5"), std::string::npos);
+  EXPECT_NE(checkInput(image, with("kannala", {0.1, 0, 0, 0}), false).find("unsupported distortion_model 'kannala'"),
+            std::string::npos);
+  sensor_msgs::CameraInfo bad_k = makeInfo();
+  bad_k.K[2] = nan;
+  EXPECT_NE(checkInput(image, bad_k, false).find("K is not finite"), std::string::npos);
+}
+
+// Per accepted model: a box's corners projected by the core with the
+// intrinsics from image_geometry land where image_geometry's own model puts
+// them (rectifyPoint takes them back to the pinhole projection), and PnP on
+// the distorted corners finds the pose again.
+TEST(ConversionsTest, EveryAcceptedModelProjectsAsImageGeometryAndPnPInvertsIt) {
+  const std::vector<std::pair<std::string, std::vector<double>>> models = {
+      {"plumb_bob", {-0.21, 0.06, 0.0012, -0.0008, -0.01}},
+      {"rational_polynomial", {0.35, -0.12, 0.0009, 0.0011, 0.02, 0.62, -0.2, 0.05}}};
+  for (const auto& [name, D] : models) {
+    SCOPED_TRACE(name);
+    sensor_msgs::CameraInfo info = makeInfo();
+    info.width = 640, info.height = 480;
+    info.distortion_model = name;
+    info.D = D;
+    info.K = {480, 0, 322, 0, 478, 236, 0, 0, 1};
+    info.P = {480, 0, 322, 0, 0, 478, 236, 0, 0, 0, 1, 0};  // rectified = the pinhole of K
+    sensor_msgs::Image image;
+    image.width = 640, image.height = 480, image.encoding = "bgr8";
+    ASSERT_EQ(checkInput(image, info, false), "");
+    image_geometry::PinholeCameraModel model;
+    ASSERT_TRUE(model.fromCameraInfo(info));
+    const CameraIntrinsics camera = intrinsicsFromCameraModel(model, false);
+    ASSERT_EQ(camera.distortion.size(), D.size());
+    CameraIntrinsics pinhole = camera;
+    pinhole.distortion.clear();
+
+    const Eigen::Vector3d dims(0.8, 1.0, 0.6);
+    const Eigen::Isometry3d T = Eigen::Translation3d(0.9, 0.5, 4.0) *
+                                Eigen::AngleAxisd(0.6, Eigen::Vector3d(0.2, 1.0, 0.1).normalized());
+    Keypoints2d distorted_px, ideal_px;
+    ASSERT_TRUE(projectCuboid(camera, T, dims, &distorted_px));
+    ASSERT_TRUE(projectCuboid(pinhole, T, dims, &ideal_px));
+    CornerArray corner_px, sigma_px;
+    double max_shift_px = 0.0;
+    for (int i = 0; i < kNumCorners; ++i) {
+      const cv::Point2d rectified = model.rectifyPoint(cv::Point2d(distorted_px[i + 1].x(), distorted_px[i + 1].y()));
+      EXPECT_NEAR(rectified.x, ideal_px[i + 1].x(), 1e-3) << "corner " << i;
+      EXPECT_NEAR(rectified.y, ideal_px[i + 1].y(), 1e-3) << "corner " << i;
+      max_shift_px = std::max(max_shift_px, (distorted_px[i + 1] - ideal_px[i + 1]).norm());
+      corner_px[i] = distorted_px[i + 1];
+      sigma_px[i] = Eigen::Vector2d(1.0, 1.0);
+    }
+    EXPECT_GT(max_shift_px, 5.0);  // the distortion matters at these corners
+    CornerMask use;
+    use.fill(true);
+    const CuboidPose pose = CuboidPnP(CoreParams()).solve(corner_px, sigma_px, use, dims, camera);
+    ASSERT_TRUE(pose.valid);
+    EXPECT_LT((pose.T_camera_object.translation() - T.translation()).norm(), 1e-4);
+    EXPECT_LT(Eigen::AngleAxisd(pose.T_camera_object.linear().transpose() * T.linear()).angle(), 1e-5);
+  }
 }
 
 TEST(ConversionsTest, RectifiedInputUsesPOtherwiseKAndD) {

@@ -1,6 +1,6 @@
 // rostest node beside a replay of the demo bag (scripts/make_demo_bag.sh)
-// through the tracker: >= 95 % of frames answered (the .test queues the frames,
-// so this does not rest on the machine's speed; demo_hz.test checks the rate),
+// through the tracker: every frame answered (min_answered_fraction) (the .test queues the frames,
+// so this does not rest on the machine's speed; the rate is in the demo summary),
 // every output stamped with an image stamp, one track id per static object,
 // pose error below stated bounds.
 #include <gtest/gtest.h>
@@ -46,17 +46,17 @@ TEST(DemoReplayTest, TracksTheDemoBagAgainstItsGroundTruth) {
   std::mutex mutex;
   centerpose_track::DemoEvaluation evaluation;
   ros::WallTime last_image, last_output;
-  ros::Subscriber s1 = nh.subscribe<sensor_msgs::Image>(image_topic, 50, [&](const sensor_msgs::Image::ConstPtr& m) {
+  ros::Subscriber s1 = nh.subscribe<sensor_msgs::Image>(image_topic, 500, [&](const sensor_msgs::Image::ConstPtr& m) {
     std::lock_guard<std::mutex> lock(mutex);
     evaluation.addImage(m->header.stamp);
     last_image = ros::WallTime::now();
   });
-  ros::Subscriber s2 = nh.subscribe<TrackedCuboidArray>(output_topic, 50, [&](const TrackedCuboidArray::ConstPtr& m) {
+  ros::Subscriber s2 = nh.subscribe<TrackedCuboidArray>(output_topic, 500, [&](const TrackedCuboidArray::ConstPtr& m) {
     std::lock_guard<std::mutex> lock(mutex);
     evaluation.addOutput(*m);
     last_output = ros::WallTime::now();
   });
-  ros::Subscriber s3 = nh.subscribe<TrackedCuboidArray>(gt_topic, 50, [&](const TrackedCuboidArray::ConstPtr& m) {
+  ros::Subscriber s3 = nh.subscribe<TrackedCuboidArray>(gt_topic, 500, [&](const TrackedCuboidArray::ConstPtr& m) {
     std::lock_guard<std::mutex> lock(mutex);
     evaluation.addGroundTruth(*m);
   });

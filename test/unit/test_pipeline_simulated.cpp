@@ -87,10 +87,10 @@ std::pair<double, double> jitterRun(const CoreParams& params, int frames) {
     network.infer(scene, letterbox, &scene, &heads);
     const std::vector<Detection> detections = decoder.decode(heads, letterbox);
     EXPECT_EQ(detections.size(), 1u) << "frame " << f;
-    const std::vector<Track>& tracks = tracker.step(detections, cam);
+    const std::vector<Track>& tracks = tracker.step(detections, cam, letterbox);
     renderer.render(tracks, letterbox, &prior);
     if (f < 20 || detections.size() != 1 || tracks.size() != 1) continue;
-    const CuboidPose pose = solveDetection(detections[0], cam, params);
+    const CuboidPose pose = solveDetection(detections[0], cam, letterbox, params);
     Keypoints2d frame_px;
     if (!pose.valid || !tracks[0].output ||
         !projectCuboid(cam, pose.T_camera_object, detections[0].dimensions_rel, &frame_px)) {
@@ -113,7 +113,7 @@ TEST(PipelineSimulatedTest, TrackerHalvesCornerJitterOfFrameByFrameDecoding) {
   // Q = I (the reference's process noise) smooths little at this noise level;
   // a static scene is the case for a small process noise.
   CoreParams params;
-  params.process_noise_px2 = 0.01;
+  params.process_noise_px2 = 0.0064;  // [input px^2]: 0.01 image px^2 at the letterbox's 0.8
   const auto [tracked, single] = jitterRun(params, 200);
   RecordProperty("tracker_jitter_px", std::to_string(tracked));
   RecordProperty("frame_by_frame_jitter_px", std::to_string(single));
@@ -167,7 +167,7 @@ TEST(PipelineSimulatedTest, NonFiniteHeadsNeverGiveNonFinitePoses) {
       for (int k = 0; k < 20; ++k) t.data[cell(rng)] = value;
     }
     const std::vector<Detection> detections = decoder.decode(heads, letterbox);
-    const std::vector<Track>& tracks = tracker.step(detections, cam);
+    const std::vector<Track>& tracks = tracker.step(detections, cam, letterbox);
     for (const Track& t : tracks) {
       ASSERT_TRUE(finiteTrack(t)) << "frame " << f;
       if (t.output) ++outputs;

@@ -45,15 +45,78 @@ void expectPixelLandsAt(int input_size, int expected_x, int expected_y) {
   EXPECT_NEAR(input_px.y(), expected_y, 1e-9);
 }
 
-TEST(PreprocessTest, PixelLandsAtLetterboxedPlaceWithNormalisedValueAt256) { expectPixelLandsAt(256, 40, 112); }
+// At 256 the 640x480 frame is halved by pyrDown first (scale 0.4 < 0.5): the
+// single pixel is spread by the Gaussian, centred where the letterbox puts it.
+TEST(PreprocessTest, PixelLandsAtLetterboxedPlaceBlurredAt256) {
+  cv::Mat image(480, 640, CV_8UC3, cv::Scalar(0, 0, 0));
+  image.at<cv::Vec3b>(200, 100) = cv::Vec3b(200, 100, 50);
+  Preprocessor pre(cv::Size(256, 256), 4, kMean, kStd);
+  const cv::Mat& blob = pre.run(image);
+  const Eigen::Vector2d expected = pre.letterbox().imageToInput(Eigen::Vector2d(100, 200));
+  EXPECT_NEAR(expected.x(), 40.0, 1e-9);
+  EXPECT_NEAR(expected.y(), 112.0, 1e-9);
+  for (int c = 0; c < 3; ++c) {
+    double mass = 0.0, sx = 0.0, sy = 0.0;
+    for (int y = 100; y < 125; ++y)
+      for (int x = 28; x < 53; ++x) {
+        const double w = blobAt(blob, c, y, x) - normalised(0, c);
+        mass += w, sx += w * x, sy += w * y;
+      }
+    ASSERT_GT(mass, 0.0);
+    EXPECT_NEAR(sx / mass, 40.0, 0.05) << "channel " << c;
+    EXPECT_NEAR(sy / mass, 112.0, 0.05) << "channel " << c;
+    // Spread out, not dropped or kept whole: below its value, above black.
+    EXPECT_LT(blobAt(blob, c, 112, 40), normalised(std::array<int, 3>{200, 100, 50}[c], c) - 0.1);
+    EXPECT_GT(blobAt(blob, c, 112, 40), normalised(0, c) + 0.01);
+  }
+}
+
+// A frame more than twice the input is low-passed before the warp: 1-px
+// stripes (the finest detail) average to grey instead of aliasing into a
+// pattern of coarse bands, as a plain linear warp at scale 0.2 does.
+TEST(PreprocessTest, LargeFramesAreNotAliased) {
+  cv::Mat stripes(720, 1280, CV_8UC3);
+  for (int x = 0; x < 1280; ++x) stripes.col(x).setTo(cv::Scalar::all(x % 2 ? 255 : 0));
+  const Letterbox lb(1280, 720, 256);
+  EXPECT_EQ(lb.pyramidLevels(), 2);
+  const cv::Mat input = lb.warpToInput(stripes);
+  cv::Mat plain;
+  cv::warpAffine(stripes, plain, lb.imageToInputAffine(), cv::Size(256, 256), cv::INTER_LINEAR);
+  const cv::Rect inside(8, 80, 240, 96);  // clear of the letterbox rows and the edges
+  cv::Scalar mean, std_dev, plain_mean, plain_std;
+  cv::meanStdDev(input(inside), mean, std_dev);
+  cv::meanStdDev(plain(inside), plain_mean, plain_std);
+  EXPECT_NEAR(mean[0], 127.5, 3.0);
+  EXPECT_LT(std_dev[0], 3.0);
+  EXPECT_GT(plain_std[0], 30.0);  // the aliasing the pyramid removes
+}
+
+// A 640x480 frame reaches the network as its 320x240 version (area-averaged)
+// would: one pyrDown, then the same 0.8 warp.
+TEST(PreprocessTest, ADoubleSizeFrameGivesTheInputOfTheFrameAtHalfSize) {
+  cv::Mat small(240, 320, CV_8UC3);
+  cv::randu(small, cv::Scalar::all(0), cv::Scalar::all(256));
+  cv::GaussianBlur(small, small, cv::Size(0, 0), 1.5);  // image-like: no energy at the half-size Nyquist
+  cv::Mat large;
+  cv::resize(small, large, cv::Size(640, 480), 0, 0, cv::INTER_CUBIC);
+  const cv::Mat from_small = Letterbox(320, 240, 256).warpToInput(small);
+  const cv::Mat from_large = Letterbox(640, 480, 256).warpToInput(large);
+  cv::Mat diff;
+  cv::absdiff(from_small(cv::Rect(4, 36, 248, 184)), from_large(cv::Rect(4, 36, 248, 184)), diff);
+  EXPECT_LT(cv::mean(diff)[0], 2.0);
+  EXPECT_EQ(Letterbox(320, 240, 256).pyramidLevels(), 0);
+  EXPECT_EQ(Letterbox(640, 480, 256).pyramidLevels(), 1);
+  EXPECT_EQ(Letterbox(1920, 1080, 256).pyramidLevels(), 2);  // 0.133 x 4 = 0.53
+}
 
 TEST(PreprocessTest, PixelLandsAtLetterboxedPlaceWithNormalisedValueAt512) { expectPixelLandsAt(512, 80, 224); }
 
 // 256 x 192 takes a 640x480 frame at scale 0.4 with no border: pixel (100, 200)
-// lands at (40, 80), and a white frame is white everywhere in the blob.
+// lands at (40, 80), and a white frame is white everywhere in the blob. (A
+// 13 x 13 patch, so that the pyrDown before the warp keeps its value there.)
 TEST(PreprocessTest, ANonSquareInputHasNoBorderForAFrameOfItsShape) {
   cv::Mat image(480, 640, CV_8UC3, cv::Scalar(0, 0, 0));
-  image.at<cv::Vec3b>(200, 100) = cv::Vec3b(200, 100, 50);
+  image(cv::Rect(94, 194, 13, 13)).setTo(cv::Scalar(200, 100, 50));
   Preprocessor pre(cv::Size(256, 192), 4, kMean, kStd);
   const cv::Mat& blob = pre.run(image);
   ASSERT_EQ(blob.size[2], 192);

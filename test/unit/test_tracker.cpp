@@ -18,6 +18,8 @@ using namespace centerpose_track;
 namespace {
 
 CameraIntrinsics testCamera() { return CameraIntrinsics::pinhole(640, 480, 500, 320, 240); }
+// 0.8 network-input px per image px, the scale the pixel defaults were tuned at.
+const Letterbox kLetterbox(640, 480, 512);
 
 // Upright object (object y up = camera -y) seen slightly from above, turned by yaw.
 Eigen::Isometry3d uprightPose(const Eigen::Vector3d& t, double yaw) {
@@ -156,7 +158,7 @@ TEST_P(TrackerSequenceTest, IdsNeverSwapAndReturningObjectGetsNewId) {
     const Eigen::Vector4d& bb = detections[1].box_px;
     overlapped |= ba[0] < bb[2] && bb[0] < ba[2] && ba[1] < bb[3] && bb[1] < ba[3] &&
                   (detections[0].center_px - detections[1].center_px).norm() < 40.0;
-    const std::vector<Track>& tracks = tracker.step(detections, cam);
+    const std::vector<Track>& tracks = tracker.step(detections, cam, kLetterbox);
     for (const Track& t : tracks) {
       ASSERT_TRUE(trackIsFinite(t)) << "frame " << frame << " id " << t.id;
       if (t.consecutive_misses > 0) continue;
@@ -208,16 +210,16 @@ TEST(TrackerTest, DeadTrackIsRemovedAfterMaxAgeMisses) {
   const SimObject object = crossingScene(params.max_age, &a, &b)[2];
   Tracker tracker(params);
   std::mt19937 rng(1);
-  for (int f = 1; f <= 5; ++f) tracker.step({simulateDetection(cam, object, f, Noise(), true, rng)}, cam);
+  for (int f = 1; f <= 5; ++f) tracker.step({simulateDetection(cam, object, f, Noise(), true, rng)}, cam, kLetterbox);
   ASSERT_EQ(tracker.tracks().size(), 1u);
   EXPECT_EQ(tracker.tracks()[0].state, TrackState::kConfirmed);
   for (int miss = 1; miss <= params.max_age; ++miss) {
-    tracker.step({}, cam);
+    tracker.step({}, cam, kLetterbox);
     ASSERT_EQ(tracker.tracks().size(), 1u) << "miss " << miss;
     EXPECT_EQ(tracker.tracks()[0].state, TrackState::kCoasting);
     EXPECT_EQ(tracker.tracks()[0].consecutive_misses, miss);
   }
-  tracker.step({}, cam);
+  tracker.step({}, cam, kLetterbox);
   EXPECT_TRUE(tracker.tracks().empty());
 }
 
@@ -231,7 +233,7 @@ TEST(TrackerTest, FilteringReducesCornerJitterOnStaticObject) {
     params.use_kalman_filter = params.use_dimension_filter = filtered;
     // Q = I (the reference) follows 1.5 px noise closely (jitter only x0.77);
     // a static object wants a small process noise.
-    params.process_noise_px2 = 0.005;
+    params.process_noise_px2 = 0.0032;  // [input px^2]: 0.005 image px^2 at kLetterbox's 0.8
     Tracker tracker(params);
     std::mt19937 rng(8);
     CornerArray truth;
@@ -242,7 +244,7 @@ TEST(TrackerTest, FilteringReducesCornerJitterOnStaticObject) {
     int n = 0;
     for (int f = 1; f <= 120; ++f) {
       const Detection d = simulateDetection(cam, object, f, Noise(), true, rng);
-      const std::vector<Track>& tracks = tracker.step({d}, cam);
+      const std::vector<Track>& tracks = tracker.step({d}, cam, kLetterbox);
       ASSERT_EQ(tracks.size(), 1u);
       if (!filtered) {
         for (int i = 0; i < kNumCorners; ++i) EXPECT_EQ(tracks[0].corner_px[i], d.corner_px[i]);
@@ -280,7 +282,7 @@ TEST(TrackerTest, NonFiniteDetectionsNeverGiveNonFiniteTracks) {
       case 6: d.score = nan; break;
       default: d.tracking_px.y() = inf; d.score = nan; break;
     }
-    for (const Track& t : tracker.step(detections, cam)) {
+    for (const Track& t : tracker.step(detections, cam, kLetterbox)) {
       ASSERT_TRUE(trackIsFinite(t)) << "frame " << f << " id " << t.id;
       EXPECT_TRUE(!t.output || t.pose.valid);
     }
@@ -289,10 +291,49 @@ TEST(TrackerTest, NonFiniteDetectionsNeverGiveNonFiniteTracks) {
   Detection empty = simulateDetection(cam, objects[0], 1, Noise(), false, rng);
   for (auto& p : empty.corner_px) p = Eigen::Vector2d(nan, nan);
   Tracker fresh{CoreParams()};
-  const std::vector<Track>& tracks = fresh.step({empty}, cam);
+  const std::vector<Track>& tracks = fresh.step({empty}, cam, kLetterbox);
   ASSERT_EQ(tracks.size(), 1u);
   EXPECT_FALSE(tracks[0].output);
   EXPECT_TRUE(trackIsFinite(tracks[0]));
+}
+
+// The output gate (SPEC 4.7): a box with good corners is out from the frame of
+// its confirm_hits-th detection, one whose corners are uncertain (the wrong
+// boxes of a confused network) stays out while they are, and the same holds
+// for the same scene in pixels twice as large (the gate reads input px).
+TEST(TrackerTest, AGoodTrackIsOutWhenConfirmedAndAnUncertainOneStaysOut) {
+  int a, b;
+  const SimObject object = crossingScene(5, &a, &b)[0];
+  for (int zoom : {1, 2}) {
+    SCOPED_TRACE("zoom " + std::to_string(zoom));
+    CameraIntrinsics cam = testCamera();
+    cam.width *= zoom, cam.height *= zoom, cam.fx *= zoom, cam.fy *= zoom, cam.cx *= zoom, cam.cy *= zoom;
+    const Letterbox letterbox(cam.width, cam.height, 512);
+    for (double sigma_input_px : {1.2, 20.0}) {
+      Noise noise;
+      noise.corner_px = sigma_input_px / letterbox.inputPerImagePx();
+      noise.tracking_px *= zoom;
+      Tracker tracker{CoreParams()};
+      std::mt19937 rng(5);
+      int first_out = -1, frames_out = 0;
+      for (int f = 1; f <= 8; ++f) {
+        const std::vector<Track>& tracks = tracker.step({simulateDetection(cam, object, f, noise, true, rng)}, cam,
+                                                        letterbox);
+        ASSERT_EQ(tracks.size(), 1u);
+        if (sigma_input_px < 2.0) ASSERT_TRUE(tracks[0].pose.valid) << "frame " << f;
+        if (tracks[0].output) {
+          ++frames_out;
+          if (first_out < 0) first_out = f;
+        }
+      }
+      if (sigma_input_px < 2.0) {
+        EXPECT_EQ(first_out, CoreParams().confirm_hits) << "good corners: out from the confirming frame";
+        EXPECT_EQ(frames_out, 8 - CoreParams().confirm_hits + 1);
+      } else {
+        EXPECT_EQ(frames_out, 0) << "uncertain corners: never out";
+      }
+    }
+  }
 }
 
 TEST(TrackerTest, InitialisedTracksKeepTheirIdsAndPoses) {
@@ -307,7 +348,7 @@ TEST(TrackerTest, InitialisedTracksKeepTheirIdsAndPoses) {
     init.dimensions_rel = o.dims_rel;
     inits.push_back(init);
   }
-  tracker.initialise(inits, cam);
+  tracker.initialise(inits, cam, kLetterbox);
   ASSERT_EQ(tracker.tracks().size(), 3u);
   std::vector<int> ids;
   for (size_t k = 0; k < 3; ++k) {
@@ -320,13 +361,13 @@ TEST(TrackerTest, InitialisedTracksKeepTheirIdsAndPoses) {
   for (int f = 1; f <= 30; ++f) {
     std::vector<Detection> detections;
     for (const SimObject& o : objects) detections.push_back(simulateDetection(cam, o, f, Noise(), true, rng));
-    tracker.step(detections, cam);
+    tracker.step(detections, cam, kLetterbox);
   }
   ASSERT_EQ(tracker.tracks().size(), 3u);
   for (size_t k = 0; k < 3; ++k) EXPECT_EQ(tracker.tracks()[k].id, ids[k]);
   // After reset, ids go on increasing.
   tracker.reset();
-  tracker.step({simulateDetection(cam, objects[0], 31, Noise(), true, rng)}, cam);
+  tracker.step({simulateDetection(cam, objects[0], 31, Noise(), true, rng)}, cam, kLetterbox);
   ASSERT_EQ(tracker.tracks().size(), 1u);
   EXPECT_GT(tracker.tracks()[0].id, *std::max_element(ids.begin(), ids.end()));
 }
@@ -341,7 +382,7 @@ TEST(TrackerTest, SolveDetectionRecoversTheDetectionsPose) {
   exact.tracking_px = 0.0;
   exact.dims = 0.0;
   const Detection d = simulateDetection(cam, object, 50, exact, false, rng);
-  const CuboidPose pose = solveDetection(d, cam, CoreParams());
+  const CuboidPose pose = solveDetection(d, cam, kLetterbox, CoreParams());
   ASSERT_TRUE(pose.valid);
   EXPECT_LT((pose.T_camera_object.translation() - object.pose(50).translation()).norm(), 1e-6);
 }
@@ -391,7 +432,7 @@ TEST(TrackerTest, HalfTurnLabelledDetectionsAreRelabelledBeforeTheUpdate) {
     for (int f = 1; f <= 60; ++f) {
       Detection d = simulateDetection(cam, object, f, Noise(), true, rng);
       if (f % 4 == 0) d = halfTurned(d);
-      const std::vector<Track>& tracks = tracker.step({d}, cam);
+      const std::vector<Track>& tracks = tracker.step({d}, cam, kLetterbox);
       ASSERT_EQ(tracks.size(), 1u);
       if (f > 10)
         for (int i = 0; i < kNumCorners; ++i, ++n) sq += (tracks[0].corner_px[i] - truth[i]).squaredNorm();
@@ -428,7 +469,7 @@ TEST(TrackerTest, TrackBornHalfTurnedIsTurnedBackWhenDetectionsAgreeAgainstIt) {
       Detection d = simulateDetection(cam, object, f, Noise(), true, rng);
       // Frames 1 (the birth), 3 and 9 come turned; the others not.
       if (f == 1 || f == 3 || f == 9) d = halfTurned(d);
-      const std::vector<Track>& tracks = tracker.step({d}, cam);
+      const std::vector<Track>& tracks = tracker.step({d}, cam, kLetterbox);
       ASSERT_EQ(tracks.size(), 1u);
       if (f == 1) id = tracks[0].id;
       EXPECT_EQ(tracks[0].id, id);
@@ -493,7 +534,7 @@ TEST(TrackerTest, ConfidenceFollowsTheFilteredShapeUncertainty) {
     std::mt19937 rng(4);
     std::vector<double> confidence;
     for (int f = 1; f <= 20; ++f) {
-      tracker.step({simulateDetection(cam, object, f, Noise(), true, rng)}, cam);
+      tracker.step({simulateDetection(cam, object, f, Noise(), true, rng)}, cam, kLetterbox);
       ASSERT_EQ(tracker.tracks().size(), 1u);
       const Track& t = tracker.tracks()[0];
       ASSERT_TRUE(t.pose.valid);

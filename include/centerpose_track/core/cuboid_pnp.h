@@ -43,8 +43,11 @@ constexpr double kUnknownPoseVariance = 1e6;
 class CuboidPnP {
  public:
   CuboidPnP() = default;
+  // params with its pixel constants in the corners' pixels (inImagePx).
   explicit CuboidPnP(const CoreParams& params)
-      : min_corners_(params.pnp_min_corners), epnp_below_(params.pnp_epnp_below) {}
+      : min_corners_(params.pnp_min_corners),
+        epnp_below_(params.pnp_epnp_below),
+        retry_rms_px_(params.pnp_retry_rms_px) {}
   CuboidPnP(int min_corners, int epnp_below) : min_corners_(min_corners), epnp_below_(epnp_below) {}
 
   // Pose from the corners with use[i] (and finite values and sigma):
@@ -78,6 +81,7 @@ class CuboidPnP {
  private:
   int min_corners_ = 4;
   int epnp_below_ = 6;
+  double retry_rms_px_ = 2.0;  // pixels of the corners given to solve()
 };
 
 }  // namespace centerpose_track

@@ -50,7 +50,15 @@ class Letterbox {
   // 2x3 affine (CV_64F) image -> network input, for cv::warpAffine.
   cv::Mat imageToInputAffine() const;
   // Warps an image into the network input (linear interpolation, black border).
+  // Below half size the image is first halved by cv::pyrDown (Gaussian, so
+  // that a 5x smaller input is not aliased) until the remaining linear warp
+  // scales by 0.5 or more: a 640 x 480 frame reaches the network as a
+  // 320 x 240 one would. Point maps are unchanged (pyrDown keeps pixel
+  // centres: level pixel i is image pixel 2i). `scratch` holds the levels.
+  void warpToInput(const cv::Mat& image, cv::Mat* input, cv::Mat* scratch) const;
   cv::Mat warpToInput(const cv::Mat& image) const;
+  // How many pyrDown halvings warpToInput applies first.
+  int pyramidLevels() const;
 
  private:
   int image_width_ = 0, image_height_ = 0;

@@ -1,6 +1,14 @@
 // Every threshold and constant of the tracking core in one struct, with the
 // defaults of SPEC sections 2, 4 and 5. The nodelet and the tools fill it from
 // their configuration; nothing in the core hard-codes these numbers.
+//
+// One pixel unit (SPEC 4.7): every pixel constant here is in NETWORK-INPUT
+// pixels ([input px]), the pixels of the letterboxed image the network sees, so
+// that a scene gives the same tracks whatever the camera's resolution. The
+// tracker converts them once per image size (inImagePx) to the image pixels its
+// corners live in. Head-map constants are in head cells (4 input px); the rest
+// are fractions or counts. The defaults were tuned on 320 x 240 frames into a
+// 256 px input (0.8 input px per image px), and are those image-px values x 0.8.
 #pragma once
 
 namespace centerpose_track {
@@ -25,13 +33,13 @@ struct CoreParams {
   int max_detections = 100;          // K: centre peaks kept after NMS
   double vis_thresh = 0.3;           // keep detections with score above this
   double hm_hp_thresh = 0.1;         // heatmap corner valid above this score
-  int hm_hp_window = 11;             // window side (cells) for heatmap-corner moments
-  double hm_corner_max_dist = 0.5;   // x max(w, h): heatmap corner near displacement corner
-  double box_nms_iou = 0.5;          // soft-NMS IoU scale on 2D boxes
+  int hm_hp_window = 11;             // window side [cells] for heatmap-corner moments
+  double hm_corner_max_dist = 0.5;   // [x max(w, h) of the 2D box]: heatmap corner near displacement corner
+  double box_nms_iou = 0.5;          // soft-NMS IoU scale on 2D boxes [IoU]
   double soft_nms_sigma = 0.5;       // Gaussian soft-NMS
   // Std (cells) given to displacement corners of models without an uncertainty
   // head ("CenterPose w/ filtering": the heatmap std stands in for it).
-  double default_disp_sigma_cells = 1.0;
+  double default_disp_sigma_cells = 1.0;  // [cells]
   double default_scale_sigma = 0.1;  // relative dims std without an uncertainty head
 
   // --- Tracker (SPEC 4) ---
@@ -50,18 +58,21 @@ struct CoreParams {
   double new_thresh = 0.3;           // births above this score
   int max_age = 5;                   // frames a track may coast unmatched
   int confirm_hits = 2;              // hits before a tentative track is confirmed
-  double velocity_variance_px2 = 20.0;  // R_velocity
+  // R_velocity [input px^2]: SPEC's 20 image px^2, tuned at 0.8 input px per image px.
+  double velocity_variance_px2 = 12.8;
   // Q diagonal (position and velocity). SPEC 4.5 starts from Q = I and says tune
   // it: on held-out rendered hand-held sequences with the simulated network,
-  // 1.0 / 0.1 / 0.05 / 0.01 gave 2D error 0.0047 / 0.0044 / 0.0046 / 0.0064 and
-  // consistency 0.78 / 0.83 / 0.84 / 0.87: 0.05 balances smoothing and lag.
-  double process_noise_px2 = 0.05;
-  // Corner confidence k = max(1 - c^((a - sigma)/(a - b)), 0) (SPEC 4.7).
-  double confidence_a = 9.0;
-  double confidence_b = 3.0;
-  double confidence_c = 0.15;
-  double pnp_min_confidence = 0.15;  // corners with k below are left out of PnP
-  double output_min_mean_confidence = 0.25;  // tracks output only above this mean k
+  // 1.0 / 0.1 / 0.05 / 0.01 image px^2 at 320 x 240 gave 2D error 0.0047 /
+  // 0.0044 / 0.0046 / 0.0064 and consistency 0.78 / 0.83 / 0.84 / 0.87: 0.05
+  // balances smoothing and lag. [input px^2]: 0.05 x 0.8^2.
+  double process_noise_px2 = 0.032;
+  // Corner confidence k = max(1 - c^((a - sigma)/(a - b)), 0) (SPEC 4.7), sigma
+  // the filter's corner std. a, b [input px]: SPEC's 9 and 3 image px x 0.8.
+  double confidence_a = 7.2;
+  double confidence_b = 2.4;
+  double confidence_c = 0.15;        // [0..1]
+  double pnp_min_confidence = 0.15;  // corners with k below are left out of PnP [k]
+  double output_min_mean_confidence = 0.25;  // confirmed tracks output only above this mean k
   // Track::confidence (boxConfidence; not in the paper): how likely the box is
   // right, from what the tracker knows of it, since a high score alone does not
   // make a good 3D box. Fitted by scripts/fit_confidence.py on the 48 tuning
@@ -73,6 +84,9 @@ struct CoreParams {
   // --- PnP (SPEC 3) ---
   int pnp_min_corners = 4;
   int pnp_epnp_below = 6;            // EPnP start with fewer corners than this
+  // A PnP result with an RMS reprojection error above max(this, 3 x the corners'
+  // RMS std) is retried from other starts [input px]: 2 image px x 0.8.
+  double pnp_retry_rms_px = 1.6;
   // Width and depth estimated with the pose from the corners, the network's or
   // the filter's dimensions as the prior (CuboidPnP::refineDimensions).
   // Off: with the simulated network (3 px corners, 25 % dimension noise) it
@@ -84,5 +98,19 @@ struct CoreParams {
   double prior_min_score = 0.1;      // tracks drawn at or above this score
   double prior_min_overlap = 0.7;    // CornerNet radius overlap
 };
+
+// The same parameters with their pixel constants in image pixels, for a frame
+// that the letterbox maps at image_px_per_input_px (Letterbox::inputPerImagePx
+// inverted). Every other field is copied as it is.
+inline CoreParams inImagePx(const CoreParams& input_px_params, double image_px_per_input_px) {
+  CoreParams p = input_px_params;
+  const double s = image_px_per_input_px;
+  p.velocity_variance_px2 *= s * s;
+  p.process_noise_px2 *= s * s;
+  p.confidence_a *= s;
+  p.confidence_b *= s;
+  p.pnp_retry_rms_px *= s;
+  return p;
+}
 
 }  // namespace centerpose_track

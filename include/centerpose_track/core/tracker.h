@@ -14,6 +14,7 @@
 #include "centerpose_track/core/cuboid_pnp.h"
 #include "centerpose_track/core/detection.h"
 #include "centerpose_track/core/dimension_filter.h"
+#include "centerpose_track/core/letterbox.h"
 #include "centerpose_track/core/params.h"
 #include "centerpose_track/core/track.h"
 
@@ -33,20 +34,27 @@ struct TrackInit {
 
 class Tracker {
  public:
+  // params: pixel constants in network-input px (params.h).
   explicit Tracker(const CoreParams& params = CoreParams());
 
   // One frame (SPEC 4.3-4.8). Ids start at 1, strictly increase and are never
   // reused. Returns every live track; Track::output says which pass the gate
-  // (valid pose and mean corner confidence above output_min_mean_confidence).
-  const std::vector<Track>& step(const std::vector<Detection>& detections, const CameraIntrinsics& camera);
+  // (confirmed or coasting, valid pose and mean corner confidence above
+  // output_min_mean_confidence): a track with good detections is out from the
+  // frame of its confirm_hits-th detection. `letterbox` (the frame's map into
+  // the network input) converts the pixel constants to image px; a frame of
+  // another scale than the last one resets the tracks (other pixels).
+  const std::vector<Track>& step(const std::vector<Detection>& detections, const CameraIntrinsics& camera,
+                                 const Letterbox& letterbox);
 
   // Drops every track; ids go on increasing.
   void reset();
   // Replaces the tracks by the given ones (each with a new id, confirmed).
-  void initialise(const std::vector<TrackInit>& inits, const CameraIntrinsics& camera);
+  void initialise(const std::vector<TrackInit>& inits, const CameraIntrinsics& camera, const Letterbox& letterbox);
 
   const std::vector<Track>& tracks() const { return tracks_; }
-  const CoreParams& params() const { return params_; }
+  // As given: pixel constants in network-input px.
+  const CoreParams& params() const { return input_px_params_; }
 
  private:
   // The filters behind one Track (same index as in tracks_).
@@ -63,8 +71,12 @@ class Tracker {
   void turnHalfAboutUp(Track& track, TrackFilters& filters);
   // Corners, confidences, dimensions, PnP, reprojection and the output gate.
   void refresh(Track& track, TrackFilters& filters, const CameraIntrinsics& camera);
+  // Converts the pixel constants for this letterbox's scale (resets on a change).
+  void usePixelScale(const Letterbox& letterbox);
 
-  CoreParams params_;
+  CoreParams input_px_params_;
+  double image_px_per_input_px_ = 1.0;
+  CoreParams params_;  // input_px_params_ in image px (inImagePx)
   CuboidPnP pnp_;
   std::vector<Track> tracks_;
   std::vector<TrackFilters> filters_;
@@ -75,8 +87,9 @@ class Tracker {
 // Frame-by-frame decoding without tracking ("CenterPose"): PnP on all finite
 // fused corners of one detection with its own dimensions, refined jointly with
 // the pose when params.pnp_refine_dimensions; the dimensions used (and their
-// std) go to the optional outputs.
-CuboidPose solveDetection(const Detection& detection, const CameraIntrinsics& camera, const CoreParams& params,
+// std) go to the optional outputs. params in network-input px, as the Tracker's.
+CuboidPose solveDetection(const Detection& detection, const CameraIntrinsics& camera, const Letterbox& letterbox,
+                          const CoreParams& params,
                           Eigen::Vector3d* dimensions_rel = nullptr, Eigen::Vector3d* dimensions_sigma = nullptr);
 
 }  // namespace centerpose_track

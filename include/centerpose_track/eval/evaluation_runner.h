@@ -121,11 +121,12 @@ std::vector<TrackInit> groundTruthInits(const Sequence& sequence, const Sequence
                                         const NoisyInitOptions* noise, std::mt19937* rng);
 // Tracker inits from detections: PnP per detection above new_thresh.
 std::vector<TrackInit> detectionInits(const std::vector<Detection>& detections, const CameraIntrinsics& camera,
-                                      const CoreParams& core);
+                                      const Letterbox& letterbox, const CoreParams& core);
 
 // Frame-by-frame predictions (PnP per detection) and the tracker's output.
 std::vector<EvalPrediction> detectionPredictions(const std::vector<Detection>& detections,
-                                                 const CameraIntrinsics& camera, const CoreParams& core);
+                                                 const CameraIntrinsics& camera, const Letterbox& letterbox,
+                                                 const CoreParams& core);
 std::vector<EvalPrediction> trackPredictions(const std::vector<Track>& tracks, const CameraIntrinsics& camera);
 
 // One run over one sequence, fed into `evaluator` (beginSequence included).

@@ -25,9 +25,15 @@ CameraIntrinsics intrinsicsFromCameraModel(const image_geometry::PinholeCameraMo
                                            bool input_is_rectified);
 
 // Why an Image + CameraInfo pair cannot be processed ("" if it can):
-// unsupported encoding, zero or non-finite focal length, size mismatch.
+// unsupported encoding, zero or non-finite focal length or K (P when
+// rectified), size mismatch, and for unrectified input checkDistortion.
 std::string checkInput(const sensor_msgs::Image& image, const sensor_msgs::CameraInfo& info,
                        bool input_is_rectified);
+// Why D cannot be used ("" if it can): a non-finite coefficient, a model the
+// core does not project with (equidistant, unknown), or the wrong count
+// (plumb_bob 4 or 5, rational_polynomial 8). All-zero D of any length with
+// plumb_bob, rational_polynomial or no model name is no distortion.
+std::string checkDistortion(const sensor_msgs::CameraInfo& info);
 
 // T_camera_object translation and covariance translation block times scale_m
 // (translation block scale^2, cross blocks scale): height units -> metres.
