@@ -39,10 +39,11 @@ bool CameraIntrinsics::project(const Eigen::Vector3d& p_camera, Eigen::Vector2d*
   if (!(p_camera.z() > 1e-9)) return false;
   double x = p_camera.x() / p_camera.z(), y = p_camera.y() / p_camera.z();
   if (hasDistortion()) {
-    // OpenCV's radial-tangential model, same coefficients as cv::projectPoints.
+    // OpenCV's radial-tangential model, same coefficients as cv::projectPoints:
+    // (k1 k2 p1 p2 [k3 [k4 k5 k6]]), k4..k6 the rational model's denominator.
     auto d = [this](size_t i) { return i < distortion.size() ? distortion[i] : 0.0; };
-    const double r2 = x * x + y * y;
-    const double radial = 1.0 + d(0) * r2 + d(1) * r2 * r2 + d(4) * r2 * r2 * r2;
+    const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
+    const double radial = (1.0 + d(0) * r2 + d(1) * r4 + d(4) * r6) / (1.0 + d(5) * r2 + d(6) * r4 + d(7) * r6);
     const double xd = x * radial + 2 * d(2) * x * y + d(3) * (r2 + 2 * x * x);
     const double yd = y * radial + d(2) * (r2 + 2 * y * y) + 2 * d(3) * x * y;
     x = xd;

@@ -164,8 +164,8 @@ TEST(ConversionsTest, CheckDistortionTakesTheRadialTangentialModelsAndRejectsThe
 
 // Per accepted model: a box's corners projected by the core with the
 // intrinsics from image_geometry land where image_geometry's own model puts
-// them (rectifyPoint takes them back to the pinhole projection), and PnP on
-// the distorted corners finds the pose again.
+// them (unrectifyPoint of the pinhole projection), and PnP on the distorted
+// corners finds the pose again.
 TEST(ConversionsTest, EveryAcceptedModelProjectsAsImageGeometryAndPnPInvertsIt) {
   const std::vector<std::pair<std::string, std::vector<double>>> models = {
       {"plumb_bob", {-0.21, 0.06, 0.0012, -0.0008, -0.01}},
@@ -197,9 +197,11 @@ TEST(ConversionsTest, EveryAcceptedModelProjectsAsImageGeometryAndPnPInvertsIt) 
     CornerArray corner_px, sigma_px;
     double max_shift_px = 0.0;
     for (int i = 0; i < kNumCorners; ++i) {
-      const cv::Point2d rectified = model.rectifyPoint(cv::Point2d(distorted_px[i + 1].x(), distorted_px[i + 1].y()));
-      EXPECT_NEAR(rectified.x, ideal_px[i + 1].x(), 1e-3) << "corner " << i;
-      EXPECT_NEAR(rectified.y, ideal_px[i + 1].y(), 1e-3) << "corner " << i;
+      // unrectifyPoint distorts by the model in closed form (rectifyPoint
+      // iterates and stops short under strong rational distortion).
+      const cv::Point2d raw = model.unrectifyPoint(cv::Point2d(ideal_px[i + 1].x(), ideal_px[i + 1].y()));
+      EXPECT_NEAR(raw.x, distorted_px[i + 1].x(), 1e-3) << "corner " << i;
+      EXPECT_NEAR(raw.y, distorted_px[i + 1].y(), 1e-3) << "corner " << i;
       max_shift_px = std::max(max_shift_px, (distorted_px[i + 1] - ideal_px[i + 1]).norm());
       corner_px[i] = distorted_px[i + 1];
       sigma_px[i] = Eigen::Vector2d(1.0, 1.0);

@@ -16,7 +16,9 @@ struct CameraIntrinsics {
   int width = 0;   // image size in pixels
   int height = 0;
   double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;  // pixels
-  // OpenCV order (k1, k2, p1, p2[, k3...]); empty = no distortion.
+  // OpenCV order (k1, k2, p1, p2[, k3[, k4, k5, k6]]): plumb_bob (4 or 5) or
+  // rational_polynomial (8); more (thin prism, tilt) is not projected. Empty =
+  // no distortion.
   std::vector<double> distortion;
 
   // An ideal pinhole camera (square pixels, no distortion) with the principal
