@@ -1,5 +1,6 @@
 // Speed of the network stage (SPEC section 1): preprocessing a 640x480 frame to
-// 256 and 512, the forward pass of the test fixtures, and of every shipped
+// 256 and 512, frames of 320 x 240 to 1920 x 1080 to 256 (anti-aliased or not),
+// the rgb8 -> bgr8 conversion at those sizes, the forward pass of the test fixtures, and of every shipped
 // models/*.onnx (with its .yaml) at 1 and 2 threads.
 #include <benchmark/benchmark.h>
 
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "centerpose_track/core/onnx_network.h"
 #include "centerpose_track/core/preprocess.h"
@@ -43,6 +45,48 @@ void BM_Preprocess640x480(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(pre.run(image).data);
 }
 BENCHMARK(BM_Preprocess640x480)->Args({256, 256})->Args({256, 192})->Args({512, 512})->Unit(benchmark::kMillisecond);
+
+// The camera's image size, into the 256 input: the anti-aliased letterbox
+// (pyrDown halvings, then the warp; arg 2 = 1) against the plain warp alone
+// (0, which aliases above 512 px). args: image width, height, anti-aliased.
+void BM_PreprocessImageSize(benchmark::State& state) {
+  const cv::Size size(int(state.range(0)), int(state.range(1)));
+  cv::Mat image(size, CV_8UC3);
+  cv::RNG(1).fill(image, cv::RNG::UNIFORM, 0, 256);
+  Preprocessor pre(cv::Size(256, 256), 4, {{0.408, 0.447, 0.470}}, {{0.289, 0.274, 0.278}});
+  const Letterbox letterbox(size.width, size.height, 256);
+  cv::Mat warped;
+  for (auto _ : state) {
+    if (state.range(2)) {
+      benchmark::DoNotOptimize(pre.run(image).data);
+    } else {
+      cv::warpAffine(image, warped, letterbox.imageToInputAffine(), cv::Size(256, 256), cv::INTER_LINEAR);
+      benchmark::DoNotOptimize(warped.data);
+    }
+  }
+}
+BENCHMARK(BM_PreprocessImageSize)
+    ->Args({320, 240, 1})
+    ->Args({640, 480, 0})
+    ->Args({640, 480, 1})
+    ->Args({1280, 720, 0})
+    ->Args({1280, 720, 1})
+    ->Args({1920, 1080, 0})
+    ->Args({1920, 1080, 1})
+    ->Unit(benchmark::kMillisecond);
+
+// What the nodelet's cv_bridge step costs at the camera's size: an rgb8 frame
+// converted to bgr8 (a bgr8 frame is shared, not copied), the work that a
+// downscale before cv_bridge would save. args: image width, height.
+void BM_Rgb8ToBgr8(benchmark::State& state) {
+  cv::Mat rgb(int(state.range(1)), int(state.range(0)), CV_8UC3), bgr;
+  cv::RNG(2).fill(rgb, cv::RNG::UNIFORM, 0, 256);
+  for (auto _ : state) {
+    cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+    benchmark::DoNotOptimize(bgr.data);
+  }
+}
+BENCHMARK(BM_Rgb8ToBgr8)->Args({640, 480})->Args({1280, 720})->Args({1920, 1080})->Unit(benchmark::kMillisecond);
 
 // infer() on a 640x480 frame (preprocess + forward + copy) with a zero prior.
 void runInfer(benchmark::State& state, const std::string& onnx, int threads) {

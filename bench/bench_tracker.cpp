@@ -20,6 +20,7 @@ namespace {
 constexpr int kCycle = 64;  // frames of precomputed input, a closed motion loop
 
 CameraIntrinsics camera() { return CameraIntrinsics::pinhole(640, 480, 500, 320, 240); }
+const Letterbox kLetterbox(640, 480, 512);  // 0.8 input px per image px
 
 const Eigen::Vector3d kDims(0.8, 1.0, 0.6);
 
@@ -79,9 +80,9 @@ void BM_TrackerStep(benchmark::State& state) {
   const CameraIntrinsics cam = camera();
   Tracker tracker{CoreParams()};
   int f = 0;
-  for (; f < age; ++f) tracker.step(frames[f % kCycle], cam);
+  for (; f < age; ++f) tracker.step(frames[f % kCycle], cam, kLetterbox);
   for (auto _ : state) {
-    const auto& tracks = tracker.step(frames[f++ % kCycle], cam);
+    const auto& tracks = tracker.step(frames[f++ % kCycle], cam, kLetterbox);
     benchmark::DoNotOptimize(tracks.data());
   }
   state.counters["tracks"] = double(tracker.tracks().size());
@@ -140,10 +141,10 @@ void BM_PipelineWithoutNetwork(benchmark::State& state) {
   const PriorRenderer renderer(params);
   PriorHeatmaps prior;
   int f = 0;
-  for (; f < 10; ++f) tracker.step(decoder.decode(heads[f % kCycle], letterbox), cam);
+  for (; f < 10; ++f) tracker.step(decoder.decode(heads[f % kCycle], letterbox), cam, kLetterbox);
   for (auto _ : state) {
     const std::vector<Detection> detections = decoder.decode(heads[f++ % kCycle], letterbox);
-    const std::vector<Track>& tracks = tracker.step(detections, cam);
+    const std::vector<Track>& tracks = tracker.step(detections, cam, kLetterbox);
     renderer.render(tracks, letterbox, &prior);
     benchmark::DoNotOptimize(prior.pre_hm.data.data());
   }

@@ -60,7 +60,7 @@ void usage() {
          "  --dimension-filter 0|1  fused dimensions of the track, or the last detection's (default 1)\n"
          "  --vis-thresh F        detection score threshold\n"
          "  --new-thresh F        track birth threshold\n"
-         "  --confirm-hits N      detections before a track is confirmed and output (default 2)\n"
+         "  --confirm-hits N      detections before a track is CONFIRMED (default 2)\n"
          "  --hm-hp-thresh F      heatmap corner score threshold (above 1: displacement corners only)\n"
          "  --association NAME    greedy or hungarian\n"
          " simulated network:\n"

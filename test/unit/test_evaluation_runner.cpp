@@ -137,10 +137,8 @@ std::vector<std::string> readLines(const std::string& path) {
 
 }  // namespace
 
-// Every box right in every row; a track that starts from a detection is out
-// from its second (confirm_hits-th) frame, so those rows miss each box's first
-// frame (2 sequences x 2 boxes) and nothing else.
-TEST(EvaluationRunnerTest, NoiselessSimulatedNetworkGivesEveryBoxFromItsTracksConfirmation) {
+// Every box right in every row, from each track's first frame.
+TEST(EvaluationRunnerTest, NoiselessSimulatedNetworkGivesApOneInEveryRow) {
   const std::vector<Sequence> sequences = {orbitSequence("a", 20, 0.4), orbitSequence("b", 15, -0.3)};
   EvaluationResult result;
   std::string error;
@@ -153,14 +151,11 @@ TEST(EvaluationRunnerTest, NoiselessSimulatedNetworkGivesEveryBoxFromItsTracksCo
   for (const auto* table : {&result.table1, &result.table2}) {
     for (const RunResult& r : *table) {
       SCOPED_TRACE(r.run.key);
-      const bool from_detections = r.run.mode != TrackingMode::kFrameByFrame && r.run.init == InitMode::kNone;
-      const int matched = from_detections ? 70 - 4 : 70;
       EXPECT_EQ(r.report.num_ground_truths, 70);
-      EXPECT_EQ(r.report.num_matched, matched);
-      // Precision 1 at every rank: AP is the recall reached.
-      EXPECT_NEAR(r.report.ap_iou, matched / 70.0, 1e-9);
-      EXPECT_NEAR(r.report.ap_azimuth, matched / 70.0, 1e-9);
-      EXPECT_NEAR(r.report.ap_elevation, matched / 70.0, 1e-9);
+      EXPECT_EQ(r.report.num_matched, 70);
+      EXPECT_NEAR(r.report.ap_iou, 1.0, 1e-9);
+      EXPECT_NEAR(r.report.ap_azimuth, 1.0, 1e-9);
+      EXPECT_NEAR(r.report.ap_elevation, 1.0, 1e-9);
       EXPECT_GT(r.report.mean_iou, 0.9);
       EXPECT_LT(r.report.mean_corner_error_norm, 0.005);
       EXPECT_GT(r.report.consistency, 0.9);

@@ -297,11 +297,11 @@ TEST(TrackerTest, NonFiniteDetectionsNeverGiveNonFiniteTracks) {
   EXPECT_TRUE(trackIsFinite(tracks[0]));
 }
 
-// The output gate (SPEC 4.7): a box with good corners is out from the frame of
-// its confirm_hits-th detection, one whose corners are uncertain (the wrong
-// boxes of a confused network) stays out while they are, and the same holds
-// for the same scene in pixels twice as large (the gate reads input px).
-TEST(TrackerTest, AGoodTrackIsOutWhenConfirmedAndAnUncertainOneStaysOut) {
+// The output gate (SPEC 4.7): a box with good corners is out from its first
+// frame (tentative until confirm_hits), one whose corners are uncertain (the
+// wrong boxes of a confused network) stays out while they are, and the same
+// holds for the same scene in pixels twice as large (the gate reads input px).
+TEST(TrackerTest, AGoodTrackIsOutAtOnceAndAnUncertainOneStaysOut) {
   int a, b;
   const SimObject object = crossingScene(5, &a, &b)[0];
   for (int zoom : {1, 2}) {
@@ -321,14 +321,15 @@ TEST(TrackerTest, AGoodTrackIsOutWhenConfirmedAndAnUncertainOneStaysOut) {
                                                         letterbox);
         ASSERT_EQ(tracks.size(), 1u);
         if (sigma_input_px < 2.0) ASSERT_TRUE(tracks[0].pose.valid) << "frame " << f;
+        EXPECT_EQ(tracks[0].state, f < CoreParams().confirm_hits ? TrackState::kTentative : TrackState::kConfirmed);
         if (tracks[0].output) {
           ++frames_out;
           if (first_out < 0) first_out = f;
         }
       }
       if (sigma_input_px < 2.0) {
-        EXPECT_EQ(first_out, CoreParams().confirm_hits) << "good corners: out from the confirming frame";
-        EXPECT_EQ(frames_out, 8 - CoreParams().confirm_hits + 1);
+        EXPECT_EQ(first_out, 1) << "good corners: out from the first frame";
+        EXPECT_EQ(frames_out, 8);
       } else {
         EXPECT_EQ(frames_out, 0) << "uncertain corners: never out";
       }

@@ -72,7 +72,7 @@ struct CoreParams {
   double confidence_b = 2.4;
   double confidence_c = 0.15;        // [0..1]
   double pnp_min_confidence = 0.15;  // corners with k below are left out of PnP [k]
-  double output_min_mean_confidence = 0.25;  // confirmed tracks output only above this mean k
+  double output_min_mean_confidence = 0.25;  // tracks output only above this mean k
   // Track::confidence (boxConfidence; not in the paper): how likely the box is
   // right, from what the tracker knows of it, since a high score alone does not
   // make a good 3D box. Fitted by scripts/fit_confidence.py on the 48 tuning

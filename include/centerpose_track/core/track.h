@@ -82,9 +82,6 @@ struct Track {
   double score = 0.0;       // score of the last matched detection (drawn into the prior)
   double confidence = 0.0;  // boxConfidence (score, shape std, PnP fit, hits): ranks the outputs
   TrackState state = TrackState::kTentative;
-  // Reached confirm_hits detections (or was given from outside); stays true
-  // while the track coasts. Only confirmed tracks are output.
-  bool confirmed = false;
   int age = 0;                 // frames since birth
   int hits = 0;                // frames with a matched detection
   int consecutive_misses = 0;  // frames since the last matched detection

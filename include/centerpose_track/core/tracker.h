@@ -39,11 +39,11 @@ class Tracker {
 
   // One frame (SPEC 4.3-4.8). Ids start at 1, strictly increase and are never
   // reused. Returns every live track; Track::output says which pass the gate
-  // (confirmed or coasting, valid pose and mean corner confidence above
-  // output_min_mean_confidence): a track with good detections is out from the
-  // frame of its confirm_hits-th detection. `letterbox` (the frame's map into
-  // the network input) converts the pixel constants to image px; a frame of
-  // another scale than the last one resets the tracks (other pixels).
+  // (valid pose and mean corner confidence above output_min_mean_confidence):
+  // a track with good detections is out from its first frame, as TENTATIVE
+  // until confirm_hits. `letterbox` (the frame's map into the network input)
+  // converts the pixel constants to image px; a frame of another scale than
+  // the last one resets the tracks (their corners are in other pixels).
   const std::vector<Track>& step(const std::vector<Detection>& detections, const CameraIntrinsics& camera,
                                  const Letterbox& letterbox);
 
