@@ -13,6 +13,7 @@
 
 #include "centerpose_track/TrackedCuboidArray.h"
 #include "centerpose_track/render/scene_renderer.h"
+#include "test_frames.h"
 
 namespace {
 
@@ -51,11 +52,7 @@ TEST(HdFramesTest, CuboidsFromTheThirdFrameAt1280x720) {
       output_topic, 10, [&](const TrackedCuboidArray::ConstPtr& m) { received.push_back(*m); });
   image_transport::ImageTransport it(nh);
   image_transport::CameraPublisher pub = it.advertiseCamera(image_topic, 1);
-  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(30.0);
-  while ((sub.getNumPublishers() == 0 || pub.getNumSubscribers() == 0) && ros::WallTime::now() < deadline) {
-    ros::spinOnce();
-    ros::WallDuration(0.05).sleep();
-  }
+  centerpose_track_test::waitUntilConnected(sub, pub);
   ASSERT_GT(pub.getNumSubscribers(), 0u) << "tracker does not subscribe " << image_topic;
 
   for (int k = 0; k < o.num_frames; ++k) {

@@ -36,12 +36,7 @@ TEST(SmokeTest, OutputCarriesImageStampAndFrame) {
   image_transport::ImageTransport it(nh);
   image_transport::CameraPublisher pub = it.advertiseCamera(image_topic, 1);
 
-  // Wait until the tracker is connected both ways (lazy subscription).
-  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(30.0);
-  while ((sub.getNumPublishers() == 0 || pub.getNumSubscribers() == 0) && ros::WallTime::now() < deadline) {
-    ros::spinOnce();
-    ros::WallDuration(0.05).sleep();
-  }
+  centerpose_track_test::waitUntilConnected(sub, pub);
   ASSERT_GT(sub.getNumPublishers(), 0u) << "tracker does not publish " << output_topic;
   ASSERT_GT(pub.getNumSubscribers(), 0u) << "tracker does not subscribe " << image_topic;
 

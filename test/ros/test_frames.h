@@ -4,6 +4,8 @@
 
 #include <string>
 
+#include <image_transport/camera_publisher.h>
+#include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 
@@ -34,6 +36,17 @@ inline sensor_msgs::CameraInfo makeTestInfo(const sensor_msgs::Image& image, dou
   info.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   info.P = {focal_px, 0, cx, 0, 0, focal_px, cy, 0, 0, 0, 1, 0};
   return info;
+}
+
+// Spins until the tracker is connected both ways (it subscribes lazily: only
+// once someone listens to an output) or timeout_s has passed.
+inline void waitUntilConnected(const ros::Subscriber& output, const image_transport::CameraPublisher& camera,
+                               double timeout_s = 30.0) {
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
+  while ((output.getNumPublishers() == 0 || camera.getNumSubscribers() == 0) && ros::WallTime::now() < deadline) {
+    ros::spinOnce();
+    ros::WallDuration(0.05).sleep();
+  }
 }
 
 }  // namespace centerpose_track_test
