@@ -44,13 +44,12 @@ int Letterbox::pyramidLevels() const {
   return levels;
 }
 
-void Letterbox::warpToInput(const cv::Mat& image, cv::Mat* input, cv::Mat* scratch) const {
+void Letterbox::warpToInput(const cv::Mat& image, cv::Mat* input, std::array<cv::Mat, 2>* pyramid) const {
   const int levels = pyramidLevels();
   const cv::Mat* source = &image;
-  cv::Mat next;
   for (int k = 0; k < levels; ++k) {
-    // Ping-pong between the two buffers (pyrDown cannot work in place).
-    cv::Mat& dst = (k % 2 == 0) ? *scratch : next;
+    // The two buffers in turn: pyrDown cannot work in place.
+    cv::Mat& dst = (*pyramid)[k % 2];
     cv::pyrDown(*source, dst);
     source = &dst;
   }
@@ -62,8 +61,9 @@ void Letterbox::warpToInput(const cv::Mat& image, cv::Mat* input, cv::Mat* scrat
 }
 
 cv::Mat Letterbox::warpToInput(const cv::Mat& image) const {
-  cv::Mat input, scratch;
-  warpToInput(image, &input, &scratch);
+  cv::Mat input;
+  std::array<cv::Mat, 2> pyramid;
+  warpToInput(image, &input, &pyramid);
   return input;
 }
 

@@ -47,10 +47,11 @@ std::string checkInput(const sensor_msgs::Image& image, const sensor_msgs::Camer
   if (!(std::isfinite(fx) && std::isfinite(fy) && fx > 0.0 && fy > 0.0))
     return std::string("CameraInfo ") + (input_is_rectified ? "P" : "K") +
            " has a zero or invalid focal length (uncalibrated camera?)";
-  const auto& K = input_is_rectified ? std::vector<double>(info.P.begin(), info.P.end())
-                                     : std::vector<double>(info.K.begin(), info.K.end());
-  for (double k : K)
-    if (!std::isfinite(k)) return std::string("CameraInfo ") + (input_is_rectified ? "P" : "K") + " is not finite";
+  // Read every frame: the boost arrays as they are, no copy.
+  const double* K = input_is_rectified ? info.P.data() : info.K.data();
+  const size_t n = input_is_rectified ? info.P.size() : info.K.size();
+  for (size_t i = 0; i < n; ++i)
+    if (!std::isfinite(K[i])) return std::string("CameraInfo ") + (input_is_rectified ? "P" : "K") + " is not finite";
   return input_is_rectified ? "" : checkDistortion(info);
 }
 

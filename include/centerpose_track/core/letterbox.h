@@ -7,6 +7,8 @@
 // both ways; a std only scales.
 #pragma once
 
+#include <array>
+
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
@@ -54,8 +56,9 @@ class Letterbox {
   // that a 5x smaller input is not aliased) until the remaining linear warp
   // scales by 0.5 or more: a 640 x 480 frame reaches the network as a
   // 320 x 240 one would. Point maps are unchanged (pyrDown keeps pixel
-  // centres: level pixel i is image pixel 2i). `scratch` holds the levels.
-  void warpToInput(const cv::Mat& image, cv::Mat* input, cv::Mat* scratch) const;
+  // centres: level pixel i is image pixel 2i). `levels` holds the pyramid
+  // (two buffers in turn, reused from frame to frame).
+  void warpToInput(const cv::Mat& image, cv::Mat* input, std::array<cv::Mat, 2>* levels) const;
   cv::Mat warpToInput(const cv::Mat& image) const;
   // How many pyrDown halvings warpToInput applies first.
   int pyramidLevels() const;

@@ -53,7 +53,7 @@ class Preprocessor {
   std::array<float, 3> offset_{{0.f, 0.f, 0.f}};  // -mean / std, per blob channel
   Letterbox letterbox_;
   cv::Mat warped_;  // H x W CV_8UC3, reused
-  cv::Mat pyramid_;  // the first pyrDown level of large frames, reused
+  std::array<cv::Mat, 2> pyramid_;  // pyrDown levels of large frames, reused
   cv::Mat blob_;
 };
 
