@@ -13,9 +13,10 @@ find_package(catkin REQUIRED COMPONENTS
   diagnostic_msgs diagnostic_updater image_transport image_geometry cv_bridge
   tf2 tf2_ros tf2_geometry_msgs tf2_eigen rosbag message_generation)
 find_package(Eigen3 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d dnn)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d dnn videoio)
 find_package(nlohmann_json REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(Boost REQUIRED COMPONENTS program_options)
 
 add_message_files(FILES TrackedCuboid.msg TrackedCuboidArray.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
@@ -44,7 +45,7 @@ target_link_libraries(centerpose_track_core PUBLIC ${OpenCV_LIBS})
 file(GLOB CPT_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
 add_library(centerpose_track_io ${CPT_IO_SOURCES})
 target_include_directories(centerpose_track_io PUBLIC ${CPT_CORE_INCLUDES})
-target_link_libraries(centerpose_track_io PUBLIC centerpose_track_core nlohmann_json::nlohmann_json)
+target_link_libraries(centerpose_track_io PUBLIC centerpose_track_core nlohmann_json::nlohmann_json yaml-cpp)
 
 file(GLOB CPT_EVAL_SOURCES CONFIGURE_DEPENDS src/eval/*.cpp)
 add_library(centerpose_track_eval ${CPT_EVAL_SOURCES})
@@ -63,7 +64,20 @@ file(GLOB CPT_TOOL_SOURCES CONFIGURE_DEPENDS src/tools/*.cpp)
 foreach(tool_src ${CPT_TOOL_SOURCES})
   get_filename_component(tool ${tool_src} NAME_WE)
   add_executable(${tool} ${tool_src})
-  target_link_libraries(${tool} ${CPT_ROS_FREE_LIBS})
+  target_link_libraries(${tool} ${CPT_ROS_FREE_LIBS} Boost::program_options)
+  target_compile_definitions(${tool} PRIVATE CPT_DEFAULT_MODEL="${PROJECT_SOURCE_DIR}/models/box.onnx")
+  install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+endforeach()
+
+# Tools on ViSP (Debian libvisp-dev): the model-based tracker that annotates the
+# real sequences (scripts/real_sequences.sh). Not part of the node.
+find_package(VISP REQUIRED COMPONENTS visp_core visp_mbt visp_klt visp_me)
+file(GLOB CPT_VISP_TOOL_SOURCES CONFIGURE_DEPENDS src/visp_tools/*.cpp)
+foreach(tool_src ${CPT_VISP_TOOL_SOURCES})
+  get_filename_component(tool ${tool_src} NAME_WE)
+  add_executable(${tool} ${tool_src})
+  target_include_directories(${tool} SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})
+  target_link_libraries(${tool} ${CPT_ROS_FREE_LIBS} ${VISP_LIBRARIES} Boost::program_options)
   install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
 

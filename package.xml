@@ -39,6 +39,10 @@
   <depend>eigen</depend>
   <depend>libopencv-dev</depend>
   <depend>yaml-cpp</depend>
+  <depend>boost</depend>
+  <!-- the real-footage annotation tool (model-based tracker) and its footage -->
+  <build_depend>visp</build_depend>
+  <test_depend>visp-images-data</test_depend>
 
   <exec_depend>rospy</exec_depend>
   <exec_depend>rviz</exec_depend>

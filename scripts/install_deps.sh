@@ -7,7 +7,9 @@ set -euo pipefail
 PKGS=(
   # build tools and core libraries
   build-essential cmake libopencv-dev libeigen3-dev libyaml-cpp-dev nlohmann-json3-dev
-  libgtest-dev libbenchmark-dev catkin-lint
+  libgtest-dev libbenchmark-dev catkin-lint libboost-program-options-dev
+  # real footage: ViSP's model-based tracker and its real sequences (GPL data)
+  libvisp-dev visp-images-data
   # ROS 1 from Debian
   catkin ros-cmake-modules ros-message-generation ros-message-runtime
   libroscpp-dev ros-std-msgs libstd-msgs-dev ros-geometry-msgs

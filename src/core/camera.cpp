@@ -53,6 +53,24 @@ bool CameraIntrinsics::project(const Eigen::Vector3d& p_camera, Eigen::Vector2d*
   return true;
 }
 
+std::string distortionProblem(const std::string& model, const std::vector<double>& D,
+                              const std::string& rectify_hint) {
+  for (double d : D)
+    if (!std::isfinite(d)) return "D has a non-finite coefficient";
+  bool all_zero = true;
+  for (double d : D) all_zero = all_zero && d == 0.0;
+  const size_t n = D.size();
+  if (model == "plumb_bob" && (n == 4 || n == 5)) return "";
+  if (model == "rational_polynomial" && n == 8) return "";
+  if (all_zero && (model.empty() || model == "plumb_bob" || model == "rational_polynomial")) return "";
+  if (model == "equidistant") return "distortion_model 'equidistant' (fisheye) is not supported: " + rectify_hint;
+  if (model == "plumb_bob" || model == "rational_polynomial")
+    return "distortion_model '" + model + "' needs " + (model == "plumb_bob" ? "4 or 5" : "8") +
+           " coefficients in D, got " + std::to_string(n);
+  return "unsupported distortion_model '" + model + "' (expected plumb_bob or rational_polynomial; or " +
+         rectify_hint + ")";
+}
+
 bool projectCuboid(const CameraIntrinsics& camera, const Eigen::Isometry3d& T_camera_object,
                    const Eigen::Vector3d& dimensions, Keypoints2d* keypoints_px) {
   const Keypoints3d points_object = cuboidKeypoints(dimensions);

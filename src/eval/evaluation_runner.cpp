@@ -249,6 +249,7 @@ std::vector<EvalGroundTruth> frameGroundTruths(const Sequence& sequence, const S
     gt.T_camera_object = o.T_camera_object;
     gt.dimensions_m = object->dimensions_m;
     gt.keypoints_px = o.keypoints_px;
+    gt.symmetry = object->symmetry;
     truths.push_back(gt);
   }
   return truths;

@@ -202,6 +202,52 @@ OrientedBox scaledBox(const EvalPrediction& prediction, double scale) {
 }
 }  // namespace
 
+const std::vector<Eigen::Matrix3d>& cubeRotations() {
+  static const std::vector<Eigen::Matrix3d> rotations = [] {
+    std::vector<Eigen::Matrix3d> out;
+    const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+    for (const auto& perm : perms)
+      for (int signs = 0; signs < 8; ++signs) {
+        Eigen::Matrix3d R = Eigen::Matrix3d::Zero();
+        for (int c = 0; c < 3; ++c) R(perm[c], c) = (signs >> c & 1) ? -1.0 : 1.0;
+        if (R.determinant() > 0) out.push_back(R);
+      }
+    return out;  // {0,1,2} with no sign flip first: the identity
+  }();
+  return rotations;
+}
+
+EvalGroundTruth relabelCube(const EvalGroundTruth& truth, const Eigen::Matrix3d& R_old_new) {
+  EvalGroundTruth out = truth;
+  out.T_camera_object.linear() = truth.T_camera_object.linear() * R_old_new;
+  // Corner k of the new labelling sits at R_old_new * sign_k in the old frame:
+  // the old corner of those signs.
+  for (int k = 1; k < kNumKeypoints; ++k) {
+    const Eigen::Vector3d old_signs =
+        R_old_new * Eigen::Vector3d(kKeypointSigns[k][0], kKeypointSigns[k][1], kKeypointSigns[k][2]);
+    for (int j = 1; j < kNumKeypoints; ++j)
+      if (old_signs.isApprox(Eigen::Vector3d(kKeypointSigns[j][0], kKeypointSigns[j][1], kKeypointSigns[j][2])))
+        out.keypoints_px[k] = truth.keypoints_px[j];
+  }
+  return out;
+}
+
+EvalGroundTruth bestCubeLabelling(const Keypoints2d& predicted_px, const EvalGroundTruth& truth,
+                                  int image_width_px, int image_height_px) {
+  EvalGroundTruth best = truth;
+  double best_error = std::numeric_limits<double>::infinity();
+  for (const Eigen::Matrix3d& R : cubeRotations()) {
+    EvalGroundTruth candidate = relabelCube(truth, R);
+    const double error =
+        meanCornerErrorNormalised(predicted_px, candidate.keypoints_px, image_width_px, image_height_px);
+    if (error < best_error) {
+      best_error = error;
+      best = std::move(candidate);
+    }
+  }
+  return best;
+}
+
 void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions,
                                   const std::vector<EvalGroundTruth>& truths, const CameraIntrinsics& camera,
                                   const Eigen::Isometry3d& T_world_camera) {
@@ -259,7 +305,10 @@ void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions
     record.translation_jitter_m = record.rotation_jitter_deg = kNaN;
     const int g = match[p];
     if (g >= 0) {
-      const EvalGroundTruth& truth = truths[g];
+      const EvalGroundTruth truth =
+          truths[g].symmetry == ObjectSymmetry::kCube
+              ? bestCubeLabelling(pred.keypoints_px, truths[g], camera.width, camera.height)
+              : truths[g];
       record.gt_id = truth.id;
       record.iou = iou[p][g];
       record.corner_error_norm = meanCornerErrorNormalised(pred.keypoints_px, truth.keypoints_px, camera.width,

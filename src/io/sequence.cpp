@@ -98,10 +98,12 @@ json sequenceToJson(const Sequence& s) {
                  {"cy", s.camera.cy}, {"distortion", s.camera.distortion}};
   json objects = json::array();
   for (const SequenceObject& o : s.objects) {
-    objects.push_back({{"id", o.id},
-                       {"category", o.category},
-                       {"dimensions_m", vecToJson(o.dimensions_m)},
-                       {"T_world_object", poseToJson(o.T_world_object)}});
+    json jo = {{"id", o.id},
+               {"category", o.category},
+               {"dimensions_m", vecToJson(o.dimensions_m)},
+               {"T_world_object", poseToJson(o.T_world_object)}};
+    if (o.symmetry == ObjectSymmetry::kCube) jo["symmetry"] = "cube";  // absent: none (the renders' files unchanged)
+    objects.push_back(jo);
   }
   j["objects"] = objects;
   json frames = json::array();
@@ -147,6 +149,9 @@ void sequenceFromJson(const json& j, Sequence* s) {
     o.category = jo.value("category", s->category);
     o.dimensions_m = vecFromJson<3>(jo.at("dimensions_m"));
     o.T_world_object = poseFromJson(jo.at("T_world_object"));
+    const std::string symmetry = jo.value("symmetry", std::string("none"));
+    if (symmetry == "cube") o.symmetry = ObjectSymmetry::kCube;
+    else if (symmetry != "none") throw std::runtime_error("unknown object symmetry '" + symmetry + "' (none, cube)");
     s->objects.push_back(o);
   }
   s->frames.clear();

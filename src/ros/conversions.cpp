@@ -56,26 +56,9 @@ std::string checkInput(const sensor_msgs::Image& image, const sensor_msgs::Camer
 }
 
 std::string checkDistortion(const sensor_msgs::CameraInfo& info) {
-  namespace dm = sensor_msgs::distortion_models;
-  for (double d : info.D)
-    if (!std::isfinite(d)) return "CameraInfo D has a non-finite coefficient";
-  bool all_zero = true;
-  for (double d : info.D) all_zero = all_zero && d == 0.0;
-  const std::string& model = info.distortion_model;
-  const size_t n = info.D.size();
-  // The core projects with OpenCV's radial-tangential model (k1 k2 p1 p2 [k3
-  // [k4 k5 k6]]): plumb_bob and rational_polynomial are that model.
-  if (model == dm::PLUMB_BOB && (n == 4 || n == 5)) return "";
-  if (model == dm::RATIONAL_POLYNOMIAL && n == 8) return "";
-  if (all_zero && (model.empty() || model == dm::PLUMB_BOB || model == dm::RATIONAL_POLYNOMIAL)) return "";
-  if (model == dm::EQUIDISTANT)
-    return "distortion_model 'equidistant' (fisheye) is not supported: rectify the image (image_proc) and set "
-           "input_is_rectified: true";
-  if (model == dm::PLUMB_BOB || model == dm::RATIONAL_POLYNOMIAL)
-    return "distortion_model '" + model + "' needs " + (model == dm::PLUMB_BOB ? "4 or 5" : "8") +
-           " coefficients in D, got " + std::to_string(n);
-  return "unsupported distortion_model '" + model + "' (expected plumb_bob or rational_polynomial; " +
-         "or rectify the image and set input_is_rectified: true)";
+  const std::string problem = distortionProblem(info.distortion_model, info.D,
+                                                "rectify the image (image_proc) and set input_is_rectified: true");
+  return problem.empty() ? problem : "CameraInfo: " + problem;
 }
 
 Eigen::Matrix<double, 6, 6> scaleCovariance(const Eigen::Matrix<double, 6, 6>& covariance, double scale) {

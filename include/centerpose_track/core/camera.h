@@ -2,6 +2,7 @@
 // points given in the REP-103 camera optical frame (x right, y down, z forward).
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -35,6 +36,14 @@ struct CameraIntrinsics {
   // Returns false for points at or behind the camera (z <= 0).
   bool project(const Eigen::Vector3d& p_camera, Eigen::Vector2d* pixel) const;
 };
+
+// Why a distortion model and its coefficients cannot be projected by
+// CameraIntrinsics ("" if they can): the core projects OpenCV's
+// radial-tangential model, which is plumb_bob (4 or 5 coefficients) and
+// rational_polynomial (8); all-zero D is no distortion under any of those names
+// or none. rectify_hint ends the message for a model that needs rectifying.
+std::string distortionProblem(const std::string& model, const std::vector<double>& D,
+                              const std::string& rectify_hint);
 
 // Projects the 9 keypoints of a cuboid with pose T_camera_object.
 // Returns false if any keypoint lies at or behind the camera.

@@ -16,6 +16,7 @@
 #include "centerpose_track/core/camera.h"
 #include "centerpose_track/core/cuboid.h"
 #include "centerpose_track/eval/box_iou.h"
+#include "centerpose_track/io/sequence.h"
 
 namespace centerpose_track {
 
@@ -155,7 +156,24 @@ struct EvalGroundTruth {
   Eigen::Isometry3d T_camera_object = Eigen::Isometry3d::Identity();  // metric
   Eigen::Vector3d dimensions_m{1, 1, 1};
   Keypoints2d keypoints_px{};
+  // kCube: the corner error, viewpoint and rotation errors are those of the
+  // best of the cube's 24 labellings (bestCubeLabelling); the IoU is label-free.
+  ObjectSymmetry symmetry = ObjectSymmetry::kNone;
 };
+
+// The 24 rotations that map an axis-aligned cube onto itself (signed
+// permutation matrices of determinant +1), the identity first.
+const std::vector<Eigen::Matrix3d>& cubeRotations();
+
+// The truth with its object frame turned by R_old_new (one of cubeRotations()):
+// the same cube in space, its corners labelled from the turned frame.
+EvalGroundTruth relabelCube(const EvalGroundTruth& truth, const Eigen::Matrix3d& R_old_new);
+
+// Of the 24 labellings of a cube, the one whose corners are nearest the
+// prediction's (least mean normalised 2D corner error, the quantity the network
+// predicts); ties keep the first.
+EvalGroundTruth bestCubeLabelling(const Keypoints2d& predicted_px, const EvalGroundTruth& truth,
+                                  int image_width_px, int image_height_px);
 
 // How a prediction of relative scale (height 1) is brought to metric scale
 // (SPEC section 7): with the matched truth's height, or with the ground plane

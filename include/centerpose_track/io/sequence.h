@@ -13,11 +13,18 @@
 
 namespace centerpose_track {
 
+// Labellings of an object's corners that are the same object in space: a box
+// has its front (none: one labelling, up to the half turns the metrics already
+// allow); a cube has 24 (every rotation that maps it onto itself), so a real
+// cube's corners can be labelled in any of them (docs/evaluation.md).
+enum class ObjectSymmetry { kNone, kCube };
+
 struct SequenceObject {
   int id = 0;
   std::string category;
   Eigen::Vector3d dimensions_m{1, 1, 1};  // width (x), height (y), depth (z)
   Eigen::Isometry3d T_world_object = Eigen::Isometry3d::Identity();
+  ObjectSymmetry symmetry = ObjectSymmetry::kNone;  // JSON "symmetry": "none" (default) or "cube"
 };
 
 struct FrameObject {
