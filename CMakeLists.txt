@@ -132,6 +132,13 @@ if(CATKIN_ENABLE_TESTING)
     target_compile_definitions(${test_name} PRIVATE CPT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endforeach()
 
+  # The real-footage test runs the tools it checks.
+  if(TARGET test_real_footage)
+    add_dependencies(test_real_footage track_video evaluate)
+    target_compile_definitions(test_real_footage PRIVATE CPT_TRACK_VIDEO="$<TARGET_FILE:track_video>"
+                                                         CPT_EVALUATE="$<TARGET_FILE:evaluate>")
+  endif()
+
   # Bag writer read-back: rosbag needs no master, so a plain gtest that runs
   # sequence_to_bag on a tiny rendered sequence.
   catkin_add_gtest(test_bag_tool test/bag/test_bag_tool.cpp WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

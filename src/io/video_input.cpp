@@ -22,6 +22,17 @@ bool isImageFile(const fs::path& p) {
   return std::any_of(std::begin(kImageExtensions), std::end(kImageExtensions), [&](const char* e) { return ext == e; });
 }
 
+// Containers FFmpeg reads as video. Anything else is refused: FFmpeg also
+// "decodes" text files (its tty demuxer), which would run the tracker on text.
+bool isVideoFile(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  static const char* kVideoExtensions[] = {".mp4", ".m4v", ".mov", ".avi", ".mkv", ".webm", ".mpeg", ".mpg",
+                                           ".mpe",  ".ts",  ".mts", ".wmv", ".flv", ".ogv",  ".3gp",  ".mjpeg",
+                                           ".mjpg", ".h264", ".264", ".hevc", ".gif"};
+  return std::any_of(std::begin(kVideoExtensions), std::end(kVideoExtensions), [&](const char* e) { return ext == e; });
+}
+
 class ImageListInput : public VideoInput {
  public:
   ImageListInput(std::vector<std::string> files, double rate_hz) : files_(std::move(files)), rate_hz_(rate_hz) {}
@@ -106,6 +117,11 @@ std::unique_ptr<VideoInput> VideoInput::open(const std::string& path, double fra
     return nullptr;
   }
   if (isImageFile(path)) return std::make_unique<ImageListInput>(std::vector<std::string>{path}, rate);
+  if (!isVideoFile(path)) {
+    *error = path + " is neither an image nor a video file (by its extension: .mp4 .avi .mkv .mov .mpeg ..., "
+                    ".png .jpg .pgm ...)";
+    return nullptr;
+  }
   cv::VideoCapture capture(path, cv::CAP_FFMPEG);
   if (!capture.isOpened()) capture.open(path, cv::CAP_ANY);
   if (!capture.isOpened()) {

@@ -160,6 +160,16 @@ int main(int argc, char** argv) {
     std::cerr << "track_video: --flip-test is off, alternate or average\n";
     return 2;
   }
+  std::error_code exists_ec;
+  if (!fs::is_regular_file(config.model_path, exists_ec)) {
+    std::cerr << "track_video: the model file " << config.model_path << " does not exist\n";
+    return 1;
+  }
+  if (!fs::is_regular_file(config.description_path, exists_ec)) {
+    std::cerr << "track_video: the model's description " << config.description_path
+              << " does not exist (it lies beside the model, or give --description)\n";
+    return 1;
+  }
   std::unique_ptr<Pipeline> pipeline = Pipeline::create(config, &error);
   if (!pipeline) {
     std::cerr << "track_video: model: " << error << "\n";

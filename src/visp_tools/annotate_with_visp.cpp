@@ -5,7 +5,8 @@
 // follows the box from frame to frame; each pose is converted to the package's
 // object frame (centre origin, y up, z front) and annotated like a render.
 //
-// It also writes what a person needs to check the poses: visp_poses.txt (ViSP's
+// It also writes what a person needs to check the poses: source/ (the three
+// input files), visp_poses.txt (ViSP's
 // own pose vectors, for an independent conversion test) and check.csv (per
 // frame: ViSP's projection error in degrees, the KLT points, and the mean
 // distance in image px from the projected visible edges to the nearest image
@@ -178,6 +179,10 @@ int main(int argc, char** argv) {
     vpHomogeneousMatrix cMo(vpPoseVector(pv[0], pv[1], pv[2], pv[3], pv[4], pv[5]));
 
     fs::create_directories(fs::path(output) / "images");
+    // Provenance: the inputs beside the result, so a check needs nothing else.
+    fs::create_directories(fs::path(output) / "source");
+    for (const std::string& f : {config, model, init_pose})
+      fs::copy_file(f, fs::path(output) / "source" / fs::path(f).filename(), fs::copy_options::overwrite_existing);
     Sequence seq;
     seq.name = name.empty() ? fs::path(output).filename().string() : name;
     seq.category = category;
@@ -202,6 +207,9 @@ int main(int argc, char** argv) {
         seq.camera = CameraIntrinsics::pinhole(grey.cols, grey.rows, cam.get_px(), cam.get_u0(), cam.get_v0());
         seq.camera.fy = cam.get_py();
         tracker.initFromPose(I, cMo);
+        // The given first pose is a starting point (clicked or saved): fit it
+        // to the first frame's edges like every later frame.
+        for (int k = 0; k < 3; ++k) tracker.track(I);
       } else {
         tracker.track(I);
       }
@@ -235,7 +243,7 @@ int main(int argc, char** argv) {
       if (!cv::imwrite((fs::path(output) / frame.image).string(), grey))
         throw std::runtime_error("cannot write into " + output);
       seq.frames.push_back(frame);
-      const double projection_error = i == 0 ? std::nan("") : tracker.getProjectionError();
+      const double projection_error = tracker.getProjectionError();
       check_out << i << ',' << projection_error << ',' << tracker.getKltNbPoints() << ',' << residual << '\n';
       if (std::isfinite(residual)) residuals.push_back(residual);
       if (std::isfinite(projection_error)) proj_errors.push_back(projection_error);

@@ -416,3 +416,74 @@ TEST(ObjectronEvaluatorTest, GroundPlaneScaleKeepsTheFootprintOfATooTallBox) {
   // The truth's height shrinks the box towards the camera instead.
   EXPECT_LT(by_height.records()[0].iou, 0.75);
 }
+
+TEST(CubeSymmetryTest, TwentyFourDistinctProperRotations) {
+  const auto& rotations = cubeRotations();
+  ASSERT_EQ(rotations.size(), 24u);
+  EXPECT_TRUE(rotations.front().isIdentity());
+  for (size_t i = 0; i < rotations.size(); ++i) {
+    EXPECT_NEAR(rotations[i].determinant(), 1.0, 1e-12);
+    EXPECT_TRUE((rotations[i] * rotations[i].transpose()).isIdentity(1e-12));
+    for (size_t j = 0; j < i; ++j) EXPECT_FALSE(rotations[i].isApprox(rotations[j])) << i << " " << j;
+  }
+}
+
+// A cube's truth and a prediction of the same cube labelled from a turned frame.
+struct CubeCase {
+  CameraIntrinsics camera = testCamera();
+  EvalGroundTruth truth;
+  EvalPrediction turned;
+  CubeCase(int rotation_index, ObjectSymmetry symmetry) {
+    truth.id = 0;
+    truth.dimensions_m = Eigen::Vector3d::Constant(0.1);
+    truth.T_camera_object = pose({0.05, 0.02, 0.8}, 0.5, Eigen::Vector3d(0.3, 1, 0.2));
+    truth.symmetry = symmetry;
+    projectCuboid(camera, truth.T_camera_object, truth.dimensions_m, &truth.keypoints_px);
+    EvalGroundTruth as_labelled = relabelCube(truth, cubeRotations()[rotation_index]);
+    turned = perfectPrediction(as_labelled, 1, 0.9);
+    Keypoints2d reprojected;  // the relabelled corners are the projection of the turned pose
+    projectCuboid(camera, as_labelled.T_camera_object, as_labelled.dimensions_m, &reprojected);
+    for (int k = 0; k < kNumKeypoints; ++k) EXPECT_LT((reprojected[k] - as_labelled.keypoints_px[k]).norm(), 1e-9);
+  }
+};
+
+TEST(CubeSymmetryTest, AnyLabellingOfACubeScoresAsTheSameBox) {
+  for (int r = 0; r < 24; ++r) {
+    CubeCase c(r, ObjectSymmetry::kCube);
+    ObjectronEvaluator evaluator;
+    evaluator.addFrame({c.turned}, {c.truth}, c.camera, Eigen::Isometry3d::Identity());
+    const FrameRecord& record = evaluator.records().at(0);
+    EXPECT_NEAR(record.iou, 1.0, 1e-6) << r;
+    EXPECT_NEAR(record.corner_error_norm, 0.0, 1e-9) << r;
+    EXPECT_NEAR(record.azimuth_error_deg, 0.0, 1e-6) << r;
+    EXPECT_NEAR(record.elevation_error_deg, 0.0, 1e-6) << r;
+    EXPECT_NEAR(record.rotation_error_deg, 0.0, 1e-4) << r;
+  }
+}
+
+TEST(CubeSymmetryTest, WithoutTheFlagOnlyTheLabelFreeIouAgrees) {
+  CubeCase c(5, ObjectSymmetry::kNone);  // a quarter turn: not a half-turn symmetry
+  ObjectronEvaluator evaluator;
+  evaluator.addFrame({c.turned}, {c.truth}, c.camera, Eigen::Isometry3d::Identity());
+  const FrameRecord& record = evaluator.records().at(0);
+  EXPECT_NEAR(record.iou, 1.0, 1e-6);
+  EXPECT_GT(record.corner_error_norm, 0.01);
+  EXPECT_GT(record.rotation_error_deg, 45.0);
+}
+
+TEST(CubeSymmetryTest, BestLabellingIsTheNearestAndKeepsAWrongBoxWrong) {
+  CubeCase c(7, ObjectSymmetry::kCube);
+  // A prediction turned 20 degrees off: the best labelling leaves the 20 degrees.
+  EvalPrediction off = c.turned;
+  off.T_camera_object.linear() = off.T_camera_object.linear() *
+                                 Eigen::AngleAxisd(20.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  projectCuboid(c.camera, off.T_camera_object, off.dimensions_rel, &off.keypoints_px);
+  ObjectronEvaluator evaluator;
+  evaluator.addFrame({off}, {c.truth}, c.camera, Eigen::Isometry3d::Identity());
+  const FrameRecord& record = evaluator.records().at(0);
+  EXPECT_NEAR(record.rotation_error_deg, 20.0, 0.5);
+  EXPECT_GT(record.corner_error_norm, 0.005);
+  const EvalGroundTruth best = bestCubeLabelling(c.turned.keypoints_px, c.truth, 640, 480);
+  EXPECT_TRUE(best.T_camera_object.linear().isApprox(
+      c.truth.T_camera_object.linear() * cubeRotations()[7], 1e-9));
+}

@@ -47,6 +47,7 @@ Sequence exampleSequence() {
     o.category = "box";
     o.dimensions_m = Eigen::Vector3d(0.2 + 0.01 * i, 0.3, 0.07);
     o.T_world_object = somePose(0.4 + i, Eigen::Vector3d(0.1 * i, -0.2, 0.15));
+    o.symmetry = i == 1 ? ObjectSymmetry::kCube : ObjectSymmetry::kNone;
     s.objects.push_back(o);
   }
   for (int f = 0; f < 3; ++f) {
@@ -97,6 +98,7 @@ TEST(SequenceIoTest, WriteReadRoundTripKeepsEveryField) {
     EXPECT_EQ(out.objects[i].category, in.objects[i].category);
     EXPECT_EQ(out.objects[i].dimensions_m, in.objects[i].dimensions_m);
     EXPECT_TRUE(out.objects[i].T_world_object.isApprox(in.objects[i].T_world_object, 1e-15));
+    EXPECT_EQ(out.objects[i].symmetry, in.objects[i].symmetry);
   }
   ASSERT_EQ(out.frames.size(), in.frames.size());
   for (size_t f = 0; f < in.frames.size(); ++f) {
