@@ -7,10 +7,12 @@
 # Environment (all optional): CPT_WS (workspace), CPT_EVAL_OUT (output folder),
 # CPT_EVAL_DATA (sequence folder), CPT_EVAL_SEED (first seed, 900000),
 # CPT_EVAL_SEQUENCES (4), CPT_EVAL_FRAMES (100), CPT_EVAL_ONNX_SEQUENCES (2),
-# CPT_EVAL_MODEL (ONNX file; default: the newest models/*.onnx; "none" skips it),
+# CPT_EVAL_MODEL (ONNX file; default: models/box.onnx; "none" skips it),
 # CPT_EVAL_THREADS (OpenCV threads for the model, 2), CPT_EVAL_METRIC_SCALES
 # ("height plane": each network is scored with the truth's height and again
-# with the ground plane; see evaluate --metric-scale).
+# with the ground plane; see evaluate --metric-scale), CPT_EVAL_REAL (1: also
+# the real-footage table of data/real, written by scripts/real_sequences.sh
+# when missing; 0 skips it).
 set -euo pipefail
 REPO=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 WS=${CPT_WS:-$REPO/.ws}
@@ -32,8 +34,8 @@ SIM_ARGS=(--sim-disp-sigma 3 --sim-hm-sigma 3 --sim-dim-sigma 0.05 --sim-miss 0.
           --sim-corner-miss 0.1 --sim-false-peak 0.1 --sim-seed 1)
 
 BIN=$WS/devel/lib/centerpose_track
-if [ ! -x "$BIN/evaluate" ] || [ ! -x "$BIN/render_sequences" ]; then
-  bash "$REPO/scripts/build.sh" evaluate render_sequences
+if [ ! -x "$BIN/evaluate" ] || [ ! -x "$BIN/render_sequences" ] || [ ! -x "$BIN/track_video" ]; then
+  bash "$REPO/scripts/build.sh" evaluate render_sequences track_video
 fi
 
 # 1. Held-out sequences, rendered again only when the parameters change.
@@ -71,7 +73,16 @@ echo "[eval] simulated network"
 run_network simulated "${SIM_ARGS[@]}"
 
 # 3. The shipped model, on fewer sequences (it reads and runs every image).
-MODEL=${CPT_EVAL_MODEL:-$(ls -t "$REPO"/models/*.onnx 2>/dev/null | head -1 || true)}
+# Default: the shipped models/box.onnx, else the newest model with a description
+# beside it (a front graph such as box_front.onnx has none: it is a part).
+default_model() {
+  if [ -f "$REPO/models/box.onnx" ]; then echo "$REPO/models/box.onnx"; return; fi
+  local m
+  for m in $(ls -t "$REPO"/models/*.onnx 2>/dev/null); do
+    [ -f "${m%.onnx}.yaml" ] && { echo "$m"; return; }
+  done
+}
+MODEL=${CPT_EVAL_MODEL:-$(default_model)}
 if [ -n "${CPT_EVAL_MODEL:-}" ] && [ "$MODEL" != none ] && [ ! -f "$MODEL" ]; then
   echo "[eval] CPT_EVAL_MODEL=$MODEL: no such file" >&2
   status=1
@@ -104,5 +115,35 @@ for n in "${networks[@]}"; do
   /usr/bin/python3 "$REPO/scripts/plot_sequence_errors.py" "$OUT/$n/plot_input.csv" --out-dir "$OUT/plots/$n" \
     > /dev/null || echo "[eval] no plots for $n (no predictions)" >&2
 done
+# 5. Real footage beside the renders: the model on the annotated real
+#    sequences (ground plane = the desk), frame by frame and full, and on
+#    ViSP's unannotated cube videos (by eye: overlay contact sheets).
+if [ "${CPT_EVAL_REAL:-1}" = 1 ] && [ -n "$MODEL" ] && [ "$MODEL" != none ] && [ -f "$MODEL" ]; then
+  REAL=${CPT_REAL_DATA:-$REPO/data/real}
+  bash "$REPO/scripts/real_sequences.sh"
+  echo "[eval] model $MODEL on the real sequences in $REAL"
+  if "$BIN/evaluate" --sequences "$REAL" --model "$MODEL" --threads "$THREADS" --rows frame_by_frame,full \
+      --tables 1 --metric-scale plane --flip-test alternate --out-dir "$OUT/real" > "$OUT/real.txt"; then
+    /usr/bin/python3 "$REPO/scripts/real_footage_table.py" "$OUT/real" \
+      --title "Real footage: model $(basename "$MODEL") on $(ls "$REAL" | grep -vc '\.log$') sequence(s)" \
+      | tee "$OUT/real_table.md"
+  else
+    cat "$OUT/real.txt" >&2
+    echo "[eval] the real-footage evaluation failed" >&2
+    status=1
+  fi
+  VISP=$(dpkg -L visp-images-data | awk '/\/ViSP-images$/ && !found { print; found = 1 }')
+  for clip in "video_cube|$VISP/video/cube.mpeg" "dotted_cube|$VISP/cube/image.*.pgm"; do
+    IFS='|' read -r name input <<< "$clip"
+    # No calibration ships with these clips: a 50 degree field of view is guessed.
+    "$BIN/track_video" --input "$input" --hfov-deg 50 --model "$MODEL" --output "$OUT/real_by_eye/$name" \
+      > "$OUT/real_by_eye_$name.txt" 2>&1 || { cat "$OUT/real_by_eye_$name.txt" >&2; status=1; continue; }
+    /usr/bin/python3 "$REPO/scripts/overlay_sheet.py" --input "$OUT/real_by_eye/$name/overlay.avi" \
+      --output "$OUT/real_by_eye/$name.png" --count 6 --columns 3 --scale 1.0 --title "$name: $(basename "$MODEL")"
+    grep -E "frames_with_output|tracks_per_frame_mean|distinct_track_ids" "$OUT/real_by_eye/$name/summary.txt" \
+      | sed "s/^/[eval] $name /"
+  done
+fi
 echo "[eval] results in $OUT: table1.md table2.md table1.csv table2.csv, <network>/per_frame.csv, plots/<network>/*.png"
+[ -f "$OUT/real_table.md" ] && echo "[eval] real footage: $OUT/real_table.md, $OUT/real_by_eye/*.png"
 exit $status

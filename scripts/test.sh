@@ -16,6 +16,9 @@ bash "$REPO/scripts/build.sh" --force-cmake
 bash "$REPO/scripts/build.sh" tests
 # The demo bag (generated, a few seconds) feeds the replay rostests.
 bash "$REPO/scripts/make_demo_bag.sh"
+# The real annotated sequences (ViSP's footage, installed when missing) feed
+# test_real_footage.
+bash "$REPO/scripts/real_sequences.sh"
 rm -rf "$WS/build/test_results"
 status=0
 bash "$REPO/scripts/build.sh" run_tests -j1 || status=$?
