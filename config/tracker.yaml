@@ -30,6 +30,22 @@ output_frame: ""
 # How long that tf lookup may wait [s]. A missing transform skips the
 # ~cuboids_output_frame message with a warning (at most one per 5 s).
 tf_timeout: 0.05
+# Metric poses from the plane the objects stand on: a tf frame whose z = 0
+# plane (normal +z) is their support, e.g. "base_footprint" for the floor of a
+# robot, or a table's frame (a static transform). At each image stamp the node
+# looks it up in the camera frame (tf_timeout) and scales each box so that its
+# lowest face lies on the plane, filtered per track (scale_std_m); the message
+# says scale_source SUPPORT_PLANE. Where it gives no scale (no tf, a box's
+# bottom above the horizon, the plane seen edge-on) a track keeps its last
+# scale, else object_height_m is used, else the pose stays up to scale (one
+# warning per 5 s). "" = off.
+support_frame: ""
+# Height of the support plane in support_frame [m] (a table top 0.75 m above
+# base_footprint: support_frame base_footprint, support_offset_m 0.75).
+support_offset_m: 0.0
+# Camera rays to a box's bottom corners closer to the plane than this give no
+# scale (the plane seen edge-on: a small angle error is a large depth error) [deg].
+support_min_angle_deg: 3.0
 # Lifetime of the rviz markers [s]; 0 = until replaced.
 marker_lifetime: 0.5
 # Feed the previous frame's rendered tracks to the network (CenterPoseTrack's

@@ -12,6 +12,8 @@
   <arg name="model" default=""/>
   <arg name="model_description" default=""/>
   <arg name="output_frame" default=""/>
+  <!-- The demo bag's world frame has the floor at z = 0: support_frame:=world gives metric poses. -->
+  <arg name="support_frame" default=""/>
   <arg name="rviz" default="false"/>
   <arg name="fixed_frame" default="world"/>
 
@@ -33,6 +35,7 @@
     <arg name="model" value="$(arg model)"/>
     <arg name="model_description" value="$(arg model_description)"/>
     <arg name="output_frame" value="$(arg output_frame)"/>
+    <arg name="support_frame" value="$(arg support_frame)"/>
   </include>
 
   <include if="$(arg rviz)" file="$(find centerpose_track)/launch/rviz.launch">

@@ -20,6 +20,8 @@
   <arg name="category" default=""/>
   <!-- Fixed frame for ~cuboids_output_frame; empty = the config's (off by default). -->
   <arg name="output_frame" default=""/>
+  <!-- Frame whose z = 0 plane the objects stand on (metric poses); empty = the config's (off by default). -->
+  <arg name="support_frame" default=""/>
   <arg name="respawn" default="false"/>
   <!-- Frames that may wait for the network (empty: the config's, 1 = newest only). -->
   <arg name="queue_size" default=""/>
@@ -39,6 +41,7 @@
     <param if="$(eval model_description != '')" name="model_description" value="$(arg model_description)"/>
     <param if="$(eval category != '')" name="category" value="$(arg category)"/>
     <param if="$(eval output_frame != '')" name="output_frame" value="$(arg output_frame)"/>
+    <param if="$(eval support_frame != '')" name="support_frame" value="$(arg support_frame)"/>
     <param if="$(eval queue_size != '')" name="queue_size" value="$(arg queue_size)"/>
     <remap from="image" to="$(arg camera)/$(arg image)"/>
   </node>
@@ -51,6 +54,7 @@
     <param if="$(eval model_description != '')" name="model_description" value="$(arg model_description)"/>
     <param if="$(eval category != '')" name="category" value="$(arg category)"/>
     <param if="$(eval output_frame != '')" name="output_frame" value="$(arg output_frame)"/>
+    <param if="$(eval support_frame != '')" name="support_frame" value="$(arg support_frame)"/>
     <param if="$(eval queue_size != '')" name="queue_size" value="$(arg queue_size)"/>
     <remap from="image" to="$(arg camera)/$(arg image)"/>
   </node>

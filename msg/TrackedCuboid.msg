@@ -38,8 +38,17 @@ geometry_msgs/PoseWithCovariance pose
 
 # True if the position (and metric_dimensions) are in metres.
 bool is_metric
-# Metres per unit of height used to make the pose metric (0 when not metric).
+# Metres per unit of height used to make the pose metric (0 when not metric),
+# its standard deviation (0 for a known object height), and where it came from:
+# SCALE_OBJECT_HEIGHT: the category's object_height_m; SCALE_SUPPORT_PLANE:
+# filtered over the track's frames so that its lowest face lies on the plane of
+# support_frame (the pose covariance includes the scale's std).
 float64 scale_m
+float64 scale_std_m
+uint8 SCALE_NONE=0
+uint8 SCALE_OBJECT_HEIGHT=1
+uint8 SCALE_SUPPORT_PLANE=2
+uint8 scale_source
 
 # Relative cuboid dimensions (width x, height y, depth z) with height = 1, and
 # their standard deviations (same unit), from the dimension filter.

@@ -6,7 +6,8 @@
 # demo.avi when ffmpeg is there, and rviz.png when Xvfb + rviz are there.
 # Environment: CPT_WS (workspace), CPT_DEMO_RATE (playback speed, default 1),
 # CPT_DEMO_BAG / CPT_DEMO_MODEL (another bag / ONNX model),
-# CPT_SKIP_INSTALL=1 (no apt), CPT_NO_RVIZ=1 (no screenshot).
+# CPT_SKIP_INSTALL=1 (no apt), CPT_NO_RVIZ=1 (no screenshot),
+# CPT_DEMO_SUPPORT_FRAME (default world; "" leaves the poses up to scale).
 set -euo pipefail
 REPO=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 WS=${CPT_WS:-$REPO/.ws}
@@ -47,7 +48,10 @@ fi
 # The replay waits before playing so that demo_report (and rviz, ~15 s) is up.
 delay=5
 $with_rviz && delay=18
+# support_frame:=world: the bag's world frame has the floor at z = 0, so the
+# poses come out metric (summary.txt: the metric errors against the truth).
 roslaunch centerpose_track replay.launch bag:="$BAG" model:="$MODEL" rate:="$RATE" delay:=$delay rviz:=$with_rviz \
+  support_frame:="${CPT_DEMO_SUPPORT_FRAME-world}" \
   > "$OUT/roslaunch.log" 2>&1 &
 launch_pid=$!
 pids+=($launch_pid)

@@ -72,24 +72,6 @@ OrientedBox metricBox(const Eigen::Isometry3d& T_frame_object_rel, const Eigen::
   return box;
 }
 
-double groundPlaneScale(const Eigen::Isometry3d& T_camera_object_rel, const Eigen::Vector3d& dimensions_rel,
-                        const Eigen::Vector4d& plane_camera) {
-  const Eigen::Vector3d n = plane_camera.head<3>();
-  const double d = plane_camera.w();
-  const Keypoints3d corners_object = cuboidKeypoints(dimensions_rel);
-  std::array<double, kNumCorners> height_along_n;
-  for (int i = 0; i < kNumCorners; ++i) height_along_n[i] = n.dot(T_camera_object_rel * corners_object[i + 1]);
-  std::sort(height_along_n.begin(), height_along_n.end());
-  // A corner at s * c lies on the plane when s (n . c) = -d; the camera must be
-  // above the plane (d > 0) and the corner below it (n . c < 0).
-  double sum = 0.0;
-  for (int i = 0; i < 4; ++i) {
-    if (!(height_along_n[i] < 0.0) || !(d > 0.0)) return kNaN;
-    sum += -d / height_along_n[i];
-  }
-  return sum / 4.0;
-}
-
 SymmetricIou bestIouAboutUpAxis(const OrientedBox& predicted, const OrientedBox& truth, int num_steps) {
   SymmetricIou best;
   best.iou = -1.0;

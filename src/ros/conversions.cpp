@@ -85,6 +85,15 @@ geometry_msgs::Vector3 toVector3(const Eigen::Vector3d& v) {
 
 TrackedCuboid toMsg(const Track& track, const std_msgs::Header& header, const std::string& class_name,
                     double scale_m) {
+  TrackScale scale;
+  scale.scale_m = scale_m > 0.0 ? scale_m : 0.0;
+  scale.source = scale_m > 0.0 ? ScaleSource::kObjectHeight : ScaleSource::kNone;
+  return toMsg(track, header, class_name, scale);
+}
+
+TrackedCuboid toMsg(const Track& track, const std_msgs::Header& header, const std::string& class_name,
+                    const TrackScale& scale) {
+  const double scale_m = scale.scale_m;
   TrackedCuboid m;
   m.header = header;
   m.track_id = track.id;
@@ -102,10 +111,16 @@ TrackedCuboid toMsg(const Track& track, const std_msgs::Header& header, const st
   Eigen::Isometry3d T = track.pose.T_camera_object;
   T.translation() *= s;
   m.pose.pose = toPoseMsg(T);
-  const Eigen::Matrix<double, 6, 6> cov = scaleCovariance(track.pose.covariance, s);
+  const Eigen::Matrix<double, 6, 6> cov =
+      metricCovariance(track.pose.covariance, track.pose.T_camera_object.translation(), s,
+                       metric ? scale.scale_std_m : 0.0);
   Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(m.pose.covariance.data()) = cov;
   m.is_metric = metric;
   m.scale_m = metric ? scale_m : 0.0;
+  m.scale_std_m = metric ? scale.scale_std_m : 0.0;
+  m.scale_source = !metric                                       ? TrackedCuboid::SCALE_NONE
+                   : scale.source == ScaleSource::kSupportPlane ? TrackedCuboid::SCALE_SUPPORT_PLANE
+                                                                 : TrackedCuboid::SCALE_OBJECT_HEIGHT;
 
   m.dimensions = toVector3(track.dimensions_rel);
   m.dimensions_std = toVector3(track.dimensions_sigma);

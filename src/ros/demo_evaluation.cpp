@@ -62,7 +62,7 @@ DemoSummary DemoEvaluation::summarise() const {
   for (const auto& o : outputs_) s.outputs_matching_stamp += image_stamps.count(o.first) > 0;
   for (const ros::Time& t : image_stamps) s.frames_with_output += outputs_.count(t) > 0;
 
-  std::vector<double> t_err, t_rel, r_err, c_err;
+  std::vector<double> t_err, t_rel, r_err, c_err, d_err;
   std::map<int, std::set<int>> ids;
   for (const auto& g : ground_truth_) {
     const auto out = outputs_.find(g.first);
@@ -90,6 +90,17 @@ DemoSummary DemoEvaluation::summarise() const {
       // Up-to-scale predictions (height = 1) take the ground-truth height.
       const double gt_height_m = gt.metric_dimensions.y > 0 ? gt.metric_dimensions.y : gt.dimensions.y * gt.scale_m;
       if (!best->is_metric && gt_height_m > 0) T_pred.translation() *= gt_height_m;
+      if (best->is_metric) {
+        ++s.matched_metric;
+        s.matched_support_plane += best->scale_source == TrackedCuboid::SCALE_SUPPORT_PLANE;
+        const Eigen::Vector3d d_pred(best->metric_dimensions.x, best->metric_dimensions.y, best->metric_dimensions.z);
+        const Eigen::Vector3d d_gt = gt.metric_dimensions.y > 0
+                                         ? Eigen::Vector3d(gt.metric_dimensions.x, gt.metric_dimensions.y,
+                                                           gt.metric_dimensions.z)
+                                         : Eigen::Vector3d(gt.dimensions.x, gt.dimensions.y, gt.dimensions.z) *
+                                               gt.scale_m;
+        d_err.push_back((d_pred - d_gt).cwiseAbs().cwiseQuotient(d_gt.cwiseMax(1e-9)).maxCoeff());
+      }
       const double e = (T_pred.translation() - T_gt.translation()).norm();
       t_err.push_back(e);
       t_rel.push_back(e / std::max(T_gt.translation().norm(), 1e-9));
@@ -108,6 +119,7 @@ DemoSummary DemoEvaluation::summarise() const {
   s.mean_rotation_error_deg = mean(r_err);
   s.median_rotation_error_deg = median(r_err);
   s.mean_corner_error_px = mean(c_err);
+  s.median_dimension_error_rel = median(d_err);
   for (const auto& kv : ids) s.ids_per_object[kv.first] = std::vector<int>(kv.second.begin(), kv.second.end());
   return s;
 }
@@ -132,7 +144,9 @@ std::string DemoSummary::toText() const {
     << "median_relative_translation_error: " << median_relative_translation_error << "\n"
     << "mean_rotation_error_deg: " << mean_rotation_error_deg << "\n"
     << "median_rotation_error_deg: " << median_rotation_error_deg << "\n"
-    << "mean_corner_error_px: " << mean_corner_error_px << "\n";
+    << "mean_corner_error_px: " << mean_corner_error_px << "\n"
+    << "matched_metric: " << matched_metric << " (support plane: " << matched_support_plane << ")\n"
+    << "median_dimension_error_rel: " << median_dimension_error_rel << "  (largest of the 3 axes; metric outputs)\n";
   for (const auto& kv : ids_per_object) {
     o << "track_ids_of_object_" << kv.first << ":";
     for (int id : kv.second) o << " " << id;

@@ -2,6 +2,7 @@
 // including every CoreParams threshold (SPEC 2, 4, 5), and checks their values.
 #include "centerpose_track/ros/node_params.h"
 
+#include <cmath>
 #include <sstream>
 
 namespace centerpose_track {
@@ -68,6 +69,9 @@ bool loadNodeParams(const ros::NodeHandle& pnh, NodeParams* p, std::string* erro
   read(pnh, "tf_prefix", &p->tf_prefix);
   read(pnh, "output_frame", &p->output_frame);
   read(pnh, "tf_timeout", &p->tf_timeout_s);
+  read(pnh, "support_frame", &p->support_frame);
+  read(pnh, "support_offset_m", &p->support_offset_m);
+  read(pnh, "support_min_angle_deg", &p->support_min_angle_deg);
   read(pnh, "marker_lifetime", &p->marker_lifetime_s);
   read(pnh, "reset_on_time_jump", &p->reset_on_time_jump);
   read(pnh, "use_prior_heatmaps", &p->pipeline.use_prior_heatmaps);
@@ -120,6 +124,9 @@ bool loadNodeParams(const ros::NodeHandle& pnh, NodeParams* p, std::string* erro
   if (!(p->object_height_m >= 0.0)) return fail(error, "object_height_m must be >= 0 (0 = up to scale)");
   if (p->queue_size < 1) return fail(error, "queue_size must be >= 1 (1: only the newest frame waits)");
   if (!(p->tf_timeout_s >= 0.0)) return fail(error, "tf_timeout must be >= 0 s");
+  if (!std::isfinite(p->support_offset_m)) return fail(error, "support_offset_m must be finite (metres)");
+  if (!(p->support_min_angle_deg >= 0.0 && p->support_min_angle_deg < 90.0))
+    return fail(error, "support_min_angle_deg must be in [0, 90) deg");
   if (!(p->marker_lifetime_s >= 0.0)) return fail(error, "marker_lifetime must be >= 0 s");
   const CoreParams& c = p->pipeline.core;
   if (c.max_detections < 1 || c.max_age < 0 || c.pnp_min_corners < 4 || c.hm_hp_window < 1)

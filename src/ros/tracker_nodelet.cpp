@@ -49,7 +49,10 @@ class TrackerNodelet : public nodelet::Nodelet {
     NODELET_INFO("centerpose_track: model '%s' (%s, input %dx%d, %s), category '%s', %s poses, flip test %s",
                  pipeline_->modelName().c_str(), params_.pipeline.model_path.c_str(), pipeline_->inputPx().width,
                  pipeline_->inputPx().height, pipeline_->usesSparseHeads() ? "front graph + sparse heads" : "whole graph",
-                 params_.category.c_str(), params_.object_height_m > 0 ? "metric" : "up-to-scale",
+                 params_.category.c_str(),
+                 !params_.support_frame.empty() ? ("metric (support plane of '" + params_.support_frame + "')").c_str()
+                 : params_.object_height_m > 0  ? "metric (object height)"
+                                                : "up-to-scale",
                  flipTestName(params_.pipeline.flip_test));
 
     diagnostics_.setModelName(pipeline_->modelName());

@@ -101,6 +101,27 @@ TEST(ConversionsTest, ObjectHeightMakesPoseAndCovarianceMetric) {
   EXPECT_NEAR(m.pose.covariance[5 * 6 + 5], t.pose.covariance(5, 5), 1e-12);    // rotation block
 }
 
+TEST(ConversionsTest, SupportPlaneScaleSaysItsSourceAndCarriesItsStd) {
+  const Track t = makeTrack();
+  EXPECT_EQ(toMsg(t, std_msgs::Header(), "box", 0.25).scale_source, TrackedCuboid::SCALE_OBJECT_HEIGHT);
+  const TrackedCuboid none = toMsg(t, std_msgs::Header(), "box", 0.0);
+  EXPECT_EQ(none.scale_source, TrackedCuboid::SCALE_NONE);
+  EXPECT_FALSE(none.is_metric);
+  TrackScale plane;
+  plane.scale_m = 0.3;
+  plane.scale_std_m = 0.01;
+  plane.source = ScaleSource::kSupportPlane;
+  const TrackedCuboid m = toMsg(t, std_msgs::Header(), "box", plane);
+  EXPECT_TRUE(m.is_metric);
+  EXPECT_EQ(m.scale_source, TrackedCuboid::SCALE_SUPPORT_PLANE);
+  EXPECT_DOUBLE_EQ(m.scale_m, 0.3);
+  EXPECT_DOUBLE_EQ(m.scale_std_m, 0.01);
+  EXPECT_DOUBLE_EQ(m.metric_dimensions.z, 2.0 * 0.3);
+  // The scale's std widens the position along the viewing ray (z here).
+  const double z_rel = t.pose.T_camera_object.translation().z();
+  EXPECT_NEAR(m.pose.covariance[2 * 6 + 2], t.pose.covariance(2, 2) * 0.09 + 0.01 * 0.01 * z_rel * z_rel, 1e-12);
+}
+
 TEST(ConversionsTest, TransformCuboidMovesPoseAndRotatesCovariance) {
   TrackedCuboid c = toMsg(makeTrack(), std_msgs::Header(), "box", 0.0);
   const Eigen::Isometry3d T_world_cam = Eigen::Translation3d(1, 2, 3) * Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX());

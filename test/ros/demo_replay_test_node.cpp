@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <mutex>
+#include <vector>
 
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
@@ -38,6 +40,11 @@ TEST(DemoReplayTest, TracksTheDemoBagAgainstItsGroundTruth) {
   // where the .test file says so (and why).
   bool check_single_id = true;
   pnh.param("check_single_track_id", check_single_id, true);
+  // Metric outputs (support_frame): the share of matched outputs that must be
+  // metric from the support plane, and the median dimension error (0: unchecked).
+  double min_support_plane_fraction = 0.0, max_median_dimension_error = 0.0;
+  pnh.param("min_support_plane_fraction", min_support_plane_fraction, 0.0);
+  pnh.param("max_median_dimension_error_rel", max_median_dimension_error, 0.0);
   if (!bag.empty() && !std::ifstream(bag).good())
     GTEST_SKIP() << "no demo bag at " << bag << ": run scripts/make_demo_bag.sh first (scripts/test.sh does)";
   if (!model.empty() && !std::ifstream(model).good())
@@ -60,6 +67,24 @@ TEST(DemoReplayTest, TracksTheDemoBagAgainstItsGroundTruth) {
     std::lock_guard<std::mutex> lock(mutex);
     evaluation.addGroundTruth(*m);
   });
+  // Optional: the fixed-frame copy (output_frame) of metric poses. The boxes
+  // stand on the world's floor (z = 0), so a metric box's centre is half its
+  // height above it.
+  std::string output_frame_topic;
+  pnh.param<std::string>("output_frame_topic", output_frame_topic, "");
+  std::vector<double> floor_gap_m;
+  int output_frame_metric = 0, output_frame_boxes = 0;
+  ros::Subscriber s4;
+  if (!output_frame_topic.empty())
+    s4 = nh.subscribe<TrackedCuboidArray>(output_frame_topic, 500, [&](const TrackedCuboidArray::ConstPtr& m) {
+      std::lock_guard<std::mutex> lock(mutex);
+      for (const auto& c : m->cuboids) {
+        ++output_frame_boxes;
+        if (!c.is_metric) continue;
+        ++output_frame_metric;
+        floor_gap_m.push_back(std::abs(c.pose.pose.position.z - 0.5 * c.metric_dimensions.y));
+      }
+    });
   ros::AsyncSpinner spinner(2);
   spinner.start();
   // Until the bag has played and the tracker has caught up: the images started,
@@ -92,6 +117,22 @@ TEST(DemoReplayTest, TracksTheDemoBagAgainstItsGroundTruth) {
   EXPECT_LT(s.median_relative_translation_error, max_median_rel_translation);
   if (max_median_rotation_deg > 0) {
     EXPECT_LT(s.median_rotation_error_deg, max_median_rotation_deg);
+  }
+  if (!output_frame_topic.empty()) {
+    ASSERT_GT(output_frame_boxes, 0) << "nothing on " << output_frame_topic;
+    EXPECT_EQ(output_frame_metric, output_frame_boxes) << "metric boxes in the output frame";
+    std::sort(floor_gap_m.begin(), floor_gap_m.end());
+    const double median_gap = floor_gap_m.empty() ? 1e9 : floor_gap_m[floor_gap_m.size() / 2];
+    std::printf("output frame: %d boxes, median |z - h/2| %.4f m\n", output_frame_boxes, median_gap);
+    EXPECT_LT(median_gap, 0.01) << "metric boxes in the output frame do not stand on its floor";
+  }
+  if (min_support_plane_fraction > 0) {
+    EXPECT_GE(s.matched_support_plane, min_support_plane_fraction * s.matched)
+        << "matched outputs made metric by the support plane: " << s.matched_support_plane << "/" << s.matched;
+  }
+  if (max_median_dimension_error > 0) {
+    EXPECT_GT(s.matched_metric, 0);
+    EXPECT_LT(s.median_dimension_error_rel, max_median_dimension_error);
   }
 }
 

@@ -15,6 +15,7 @@
 
 #include "centerpose_track/core/camera.h"
 #include "centerpose_track/core/cuboid.h"
+#include "centerpose_track/core/metric_scale.h"
 #include "centerpose_track/eval/box_iou.h"
 #include "centerpose_track/io/sequence.h"
 
@@ -47,14 +48,9 @@ OrientedBox metricBox(const Eigen::Isometry3d& T_frame_object_rel, const Eigen::
                       double height_m);
 
 // Objectron's other way to metric scale, for a box standing on a known support
-// plane (n . x + d = 0 in the camera frame, n unit): the scale that puts the
-// four corners lowest along n on the plane, the mean of the four corners'
-// scales. Unlike the height, it needs nothing of the true box, and the depth
-// then comes from where the box touches the floor rather than from its apparent
-// size. NaN when those corners do not lie on the plane's side of the camera
-// (a box predicted above the horizon).
-double groundPlaneScale(const Eigen::Isometry3d& T_camera_object_rel, const Eigen::Vector3d& dimensions_rel,
-                        const Eigen::Vector4d& plane_camera);
+// plane: groundPlaneScale (core/metric_scale.h, shared with the node's
+// support_frame). It needs nothing of the true box, and the depth then comes
+// from where the box touches the floor rather than from its apparent size.
 
 // Rotation error between two cuboid orientations up to the cuboid's own
 // symmetries (identity, half turns about x, y, z): 0 for the same box in space.

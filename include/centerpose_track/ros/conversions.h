@@ -15,6 +15,7 @@
 #include "centerpose_track/TrackedCuboid.h"
 #include "centerpose_track/TrackedCuboidArray.h"
 #include "centerpose_track/core/camera.h"
+#include "centerpose_track/core/metric_scale.h"
 #include "centerpose_track/core/track.h"
 
 namespace centerpose_track {
@@ -39,8 +40,13 @@ std::string checkDistortion(const sensor_msgs::CameraInfo& info);
 // (translation block scale^2, cross blocks scale): height units -> metres.
 Eigen::Matrix<double, 6, 6> scaleCovariance(const Eigen::Matrix<double, 6, 6>& covariance, double scale);
 
-// One track as a message. scale_m > 0 makes the pose and metric_dimensions
-// metric (is_metric true); 0 leaves them in units of the object's height.
+// One track as a message. scale.scale_m > 0 makes the pose, its covariance
+// (metricCovariance: the scale's std included) and metric_dimensions metric
+// (is_metric true, scale_source from scale.source); 0 leaves them in units of
+// the object's height (SCALE_NONE).
+TrackedCuboid toMsg(const Track& track, const std_msgs::Header& header, const std::string& class_name,
+                    const TrackScale& scale);
+// The same with a known object height (scale_m > 0: SCALE_OBJECT_HEIGHT) or none (0).
 TrackedCuboid toMsg(const Track& track, const std_msgs::Header& header, const std::string& class_name,
                     double scale_m);
 

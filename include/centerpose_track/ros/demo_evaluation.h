@@ -29,6 +29,12 @@ struct DemoSummary {
   double mean_rotation_error_deg = 0.0;
   double median_rotation_error_deg = 0.0;
   double mean_corner_error_px = 0.0;  // reprojected corners vs ground-truth keypoints
+  // Matched outputs that were metric, and of those made metric by the
+  // support plane; over the metric ones, the median of the largest of the
+  // three relative dimension errors (metric_dimensions against the truth's).
+  int matched_metric = 0;
+  int matched_support_plane = 0;
+  double median_dimension_error_rel = 0.0;
   // Per ground-truth object: the distinct track ids it was matched to.
   std::map<int, std::vector<int>> ids_per_object;
   double first_stamp_s = 0.0, last_stamp_s = 0.0;  // of the input images

@@ -26,6 +26,11 @@ struct NodeParams {
   std::string category = "box";
   std::string class_name;           // name in messages and tf; default = category
   double object_height_m = 0.0;     // > 0: metric poses (height in metres); 0 = up to scale
+  // Metric scale from the plane the objects stand on: support_frame's
+  // z = support_offset_m plane (normal +z); empty = off.
+  std::string support_frame;
+  double support_offset_m = 0.0;
+  double support_min_angle_deg = 3.0;  // camera rays closer to the plane than this give no scale
   PipelineConfig pipeline;
 };
 
