@@ -24,7 +24,7 @@ def time_call(fn, repeats):
 
 def benchmark(preset, input_size, threads=2, repeats=10):
     torch.set_num_threads(threads)
-    net = M.CenterPoseTrackNet(preset).eval()
+    net = M.build_network(preset).eval()
     wrapper = M.ExportWrapper(net).eval()
     inputs = M.example_inputs(input_size)
     with torch.no_grad():

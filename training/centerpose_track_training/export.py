@@ -290,7 +290,7 @@ def export_model(net, out_dir, name, category, input_size, opset=DEFAULT_OPSET, 
 def load_checkpoint_net(path):
     ckpt = torch.load(path, map_location="cpu")
     args = ckpt["args"]
-    net = M.CenterPoseTrackNet(args["backbone"])
+    net = M.build_network(args["backbone"], pretrained=False)
     net.load_state_dict(ckpt["model"])
     return net.eval(), args
 

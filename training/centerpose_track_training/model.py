@@ -28,6 +28,22 @@ PRESETS = {
     "small": dict(stem=24, widths=(32, 64, 128, 192), blocks=(1, 1, 2, 1), decoder=48, head=24),
     "base": dict(stem=32, widths=(64, 128, 256, 512), blocks=(2, 2, 2, 2), decoder=64, head=64),
 }
+# Backbones with pretrained weights (model_movenet.py): MoveNet.SinglePose.Lightning's
+# MobileNetV2 + pyramid, trained on real photographs (training/pretrained/README.md).
+PRETRAINED_BACKBONES = ("movenet",)
+BACKBONES = tuple(PRESETS) + PRETRAINED_BACKBONES
+
+
+def build_network(backbone, num_categories=1, pretrained=True):
+    """The CenterPoseTrack network with the named backbone (BACKBONES).
+    pretrained: for a pretrained backbone, load its weights (False when a
+    checkpoint is loaded next anyway); ignored for the presets."""
+    if backbone in PRESETS:
+        return CenterPoseTrackNet(backbone, num_categories=num_categories)
+    if backbone == "movenet":
+        from .model_movenet import MoveNetTrackNet  # imports this module
+        return MoveNetTrackNet(num_categories=num_categories, pretrained=pretrained)
+    raise ValueError(f"unknown backbone {backbone!r} (known: {', '.join(BACKBONES)})")
 
 
 def conv_bn_relu(cin, cout, k=3, stride=1):

@@ -62,24 +62,22 @@ def _zeros_after(x, dim, count):
 
 class TFConv(nn.Module):
     """Conv2d with TensorFlow's SAME padding and an optional activation.
-    SAME pads k - s (or k - n % s) in total, the odd pixel at the bottom / right:
-    the symmetric part is the conv's own padding, the extra row / column is
+    SAME pads k - s in total when the side is a multiple of the stride (always
+    here: sides are multiples of 32), the odd pixel at the bottom / right: the
+    symmetric part is the conv's own padding, the extra row / column is
     concatenated zeros."""
 
     def __init__(self, cin, cout, kernel, stride=1, groups=1, bias=True, act=None, tf_name=None):
         super().__init__()
         self.kernel, self.stride, self.act, self.tf_name = kernel, stride, act, tf_name
-        self.conv = nn.Conv2d(cin, cout, kernel, stride, 0, groups=groups, bias=bias)
-
-    def _pads(self, size):
-        total = max(self.kernel - (self.stride if size % self.stride == 0 else size % self.stride), 0)
-        return total // 2, total - 2 * (total // 2)  # (symmetric, extra at the end)
+        total = max(kernel - stride, 0)
+        self.extra = total % 2  # zero rows / columns appended at the bottom / right
+        self.conv = nn.Conv2d(cin, cout, kernel, stride, total // 2, groups=groups, bias=bias)
 
     def forward(self, x):
-        sym_h, extra_h = self._pads(int(x.shape[2]))
-        sym_w, extra_w = self._pads(int(x.shape[3]))
-        x = _zeros_after(_zeros_after(x, 2, extra_h), 3, extra_w)
-        x = F.conv2d(x, self.conv.weight, self.conv.bias, self.stride, (sym_h, sym_w), 1, self.conv.groups)
+        if self.stride > 1 and (x.shape[2] % self.stride or x.shape[3] % self.stride):
+            raise ValueError(f"input sides {tuple(x.shape[2:])} must be multiples of the stride {self.stride}")
+        x = self.conv(_zeros_after(_zeros_after(x, 2, self.extra), 3, self.extra))
         if self.act == "relu6":
             return relu6(x)
         if self.act == "relu":

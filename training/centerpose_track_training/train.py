@@ -28,7 +28,8 @@ def parse_args(argv=None):
     p.add_argument("--out", default=None, help="run folder (default: training/runs/<name>)")
     p.add_argument("--name", default="centerpose_track_box_tiny256", help="run and model name")
     p.add_argument("--category", default="box")
-    p.add_argument("--backbone", default="tiny", choices=sorted(M.PRESETS))
+    p.add_argument("--backbone", default="tiny", choices=M.BACKBONES,
+                   help="tiny / small / base: from scratch; movenet: pretrained MoveNet encoder + neck")
     p.add_argument("--input-size", type=int, default=256, help="network input width (and height), px")
     p.add_argument("--input-height", type=int, default=None,
                    help="network input height, px, when it differs from the width (256 x 192: a 4:3 frame fills "
@@ -238,10 +239,11 @@ def train(a):
                         generator=torch.Generator().manual_seed(a.seed))
     if len(loader) == 0:
         raise ValueError(f"{len(dataset)} samples: fewer than one batch of {a.batch_size}")
-    net = M.CenterPoseTrackNet(a.backbone, num_categories=len(dataset.categories))
+    start_from = ckpt_path if os.path.isfile(ckpt_path) else a.resume_from
+    # Pretrained weights only for a fresh run: a checkpoint replaces them.
+    net = M.build_network(a.backbone, num_categories=len(dataset.categories), pretrained=not start_from)
     opt = torch.optim.Adam(net.parameters(), lr=a.lr)
     step, history = 0, []
-    start_from = ckpt_path if os.path.isfile(ckpt_path) else a.resume_from
     if start_from:
         # The run's own checkpoint first; else --resume-from (e.g. the committed
         # checkpoint of the shipped model, so a later session continues it).
