@@ -17,6 +17,13 @@ from .data import MEAN_BGR, STD_BGR
 from .targets import input_width_height
 
 DEFAULT_OPSET = 11  # no Clip / TopK in the graph, so 11 is safe for OpenCV DNN 4.6
+# A network may name its own (net.onnx_opset): the pretrained `movenet` backbone
+# exports at 10, where its ReLU6 imports into OpenCV DNN natively (movenet.py).
+
+
+def opset_for(net, opset=None):
+    """The opset to export net at: the one asked for, else the network's own, else DEFAULT_OPSET."""
+    return opset or getattr(net, "onnx_opset", DEFAULT_OPSET)
 UNCERTAINTY_LAMBDA = 0.25
 FRONT_SUFFIX = "_front"
 FRONT_FEATURES = "features"  # the front graph's last output: the map every head reads
@@ -74,9 +81,9 @@ def _export_wrapper(wrapper, onnx_path, input_size, opset):
     return onnx_path
 
 
-def export_onnx(net, onnx_path, input_size, opset=DEFAULT_OPSET):
+def export_onnx(net, onnx_path, input_size, opset=None):
     """Writes the graph with inputs model.INPUT_NAMES and outputs named after the heads."""
-    return _export_wrapper(M.ExportWrapper(net, fuse_heads=True), onnx_path, input_size, opset)
+    return _export_wrapper(M.ExportWrapper(net, fuse_heads=True), onnx_path, input_size, opset_for(net, opset))
 
 
 class FrontWrapper(torch.nn.Module):
@@ -126,10 +133,10 @@ def add_unused_initializers(onnx_path, arrays):
     onnx.save(graph_model, onnx_path)
 
 
-def export_front_onnx(net, onnx_path, input_size, opset=DEFAULT_OPSET):
+def export_front_onnx(net, onnx_path, input_size, opset=None):
     """Writes the front graph (inputs model.INPUT_NAMES; outputs hm, hm_hp, features)
     with the sparse heads' weights as SPARSE_INITIALIZERS."""
-    _export_wrapper(FrontWrapper(net), onnx_path, input_size, opset)
+    _export_wrapper(FrontWrapper(net), onnx_path, input_size, opset_for(net, opset))
     add_unused_initializers(onnx_path, sparse_head_arrays(net))
     return onnx_path
 
@@ -261,7 +268,7 @@ def print_parity(title, diffs):
           + " ".join(f"{k}={v:.2g}" for k, v in diffs.items()))
 
 
-def export_model(net, out_dir, name, category, input_size, opset=DEFAULT_OPSET, check=True, threads=2,
+def export_model(net, out_dir, name, category, input_size, opset=None, check=True, threads=2,
                  front=True):
     """Writes <out_dir>/<name>.onnx, <out_dir>/<name>.yaml and, with front,
     <out_dir>/<name>_front.onnx; returns the parity dict (front graph keys
@@ -300,7 +307,8 @@ def main(argv=None):
     p.add_argument("--checkpoint", required=True)
     p.add_argument("--out-dir", default="models")
     p.add_argument("--name", default=None, help="file stem (default: from the checkpoint)")
-    p.add_argument("--opset", type=int, default=DEFAULT_OPSET)
+    p.add_argument("--opset", type=int, default=None,
+                   help=f"ONNX opset (default: the network's own, else {DEFAULT_OPSET})")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--input-width", type=int, default=None,
                    help="graph input width, px (default: the training input width)")

@@ -48,6 +48,7 @@ class MoveNetTrackNet(nn.Module):
     def __init__(self, num_categories=1, pretrained=True, weights_path=None, head_width=CONFIG["head"]):
         super().__init__()
         self.preset = "movenet"
+        self.onnx_opset = MN.ONNX_OPSET  # export.py's default for this network (movenet.py says why)
         self.config = dict(CONFIG, head=head_width)
         base = MN.load_movenet(weights_path, with_heads=False) if pretrained else MN.MoveNetLightning(with_heads=False)
         weight, bias = bgr_normalised_to_movenet(base.input_mean, base.input_scale, base.input_offset)

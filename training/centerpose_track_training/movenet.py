@@ -12,12 +12,21 @@ the graph's own (float16-stored) constants kept as buffers.
 
 Every convolution records the TF.js node name whose kernel and bias it takes
 (`tf_name`), which is how training/pretrained/convert_movenet.py fills it.
-Export notes (OpenCV DNN 4.6, training/pretrained/README.md): ReLU6 becomes
-relu(x) - relu(x - 6) during ONNX export (Clip does not import), and TF's
-asymmetric SAME padding of the stride-2 convolutions is done by concatenating
-a zero row / column (F.pad exports as a Pad subgraph that does not import)."""
+
+Export (OpenCV DNN 4.6) at ONNX_OPSET = 10, not the package's usual 11: there
+ReLU6 exports as Clip with min / max attributes, which OpenCV imports as its
+own ReLU6 and fuses into the convolution (at opset 11 Clip takes min / max as
+inputs and does not import; relu(x) - relu(x - 6) does, but measured 20-25 %
+slower, 41 against 33 ms for the whole front graph at 256). Opset 10's Resize
+has no half-pixel mode, so the x2 bilinear upsampling is exported as an exact
+equivalent: edge replication by one pixel and a depthwise 4x4 transposed
+convolution. TF's asymmetric SAME padding of the stride-2 convolutions is a
+concatenated zero row / column (F.pad exports as a Pad subgraph that does not
+import)."""
+
 import os
 
+import numpy as np
 import torch
 import torch.nn as nn
 import torch.nn.functional as F
@@ -45,11 +54,29 @@ HEADS = {
 SIGMOID_HEADS = ("center", "keypoint_heatmap")
 
 
+ONNX_OPSET = 10  # see the module docstring
+# Bilinear x2 with half-pixel centres as a transposed convolution: output 2j
+# is 0.25 x[j - 1] + 0.75 x[j], output 2j + 1 is 0.75 x[j] + 0.25 x[j + 1].
+_BILINEAR_X2_TAPS = np.array([0.25, 0.75, 0.75, 0.25], np.float32)
+
+
 def relu6(x):
-    # Same function; Clip (what F.relu6 exports to) fails to import in OpenCV DNN 4.6.
-    if torch.onnx.is_in_onnx_export():
-        return F.relu(x) - F.relu(x - 6.0)
     return F.relu6(x)
+
+
+def upsample2x_bilinear(x):
+    """x2 bilinear, half-pixel centres, edges clamped (TF ResizeBilinear with
+    half_pixel_centers, torch align_corners=False); in ONNX export a
+    replicate-pad + depthwise ConvTranspose that opset 10 and OpenCV DNN run."""
+    if not torch.onnx.is_in_onnx_export():
+        return F.interpolate(x, scale_factor=2.0, mode="bilinear", align_corners=False)
+    channels = int(x.shape[1])
+    x = torch.cat([x[:, :, :1], x, x[:, :, -1:]], 2)
+    x = torch.cat([x[:, :, :, :1], x, x[:, :, :, -1:]], 3)
+    kernel = np.outer(_BILINEAR_X2_TAPS, _BILINEAR_X2_TAPS)
+    weight = torch.from_numpy(np.ascontiguousarray(np.broadcast_to(kernel, (channels, 1, 4, 4))))
+    # Padding 3 crops the transposed conv's output so that output 0 is 0.25 x[-1] + 0.75 x[0], i.e. x[0].
+    return F.conv_transpose2d(x, weight, stride=2, padding=3, groups=channels)
 
 
 def _zeros_after(x, dim, count):
@@ -162,7 +189,7 @@ class PyramidNeck(nn.Module):
     def forward(self, taps):
         y = self.laterals["32"](taps[32])
         for s in (16, 8, 4):
-            y = F.interpolate(y, scale_factor=2.0, mode="bilinear", align_corners=False)
+            y = upsample2x_bilinear(y)
             y = self.smooth[str(s)](y + self.laterals[str(s)](taps[s]))
         return y
 

@@ -21,8 +21,10 @@ from centerpose_track_training.data import MEAN_BGR, STD_BGR  # noqa: E402
 
 torch.set_num_threads(1)
 FIXTURE = os.path.join(os.path.dirname(__file__), "..", "pretrained", "movenet_fixture.npz")
-# Ops the exported graph may hold: what OpenCV DNN 4.6 imports (no Clip, Pad, ReduceMean).
-ALLOWED_OPS = {"Conv", "Relu", "Sub", "Mul", "Add", "Slice", "Concat", "Resize", "Sigmoid", "Split", "Constant"}
+# Ops the exported graph may hold: what OpenCV DNN 4.6 imports (no Pad, ReduceMean, Resize;
+# Clip only in its opset-10 form, min / max as attributes).
+ALLOWED_OPS = {"Conv", "ConvTranspose", "Relu", "Clip", "Mul", "Add", "Slice", "Concat", "Sigmoid", "Split",
+               "Constant"}
 
 
 def package_normalised(rgb_hwc_uint8):
@@ -69,8 +71,13 @@ class MoveNetBackboneTest(unittest.TestCase):
         with tempfile.TemporaryDirectory() as d:
             diffs = E.export_model(net, d, "movenet_test", "box", (96, 64), threads=1)
             self.assertLess(max(diffs.values()), 1e-4, diffs)
-            ops = {n.op_type for n in onnx.load(os.path.join(d, "movenet_test.onnx")).graph.node}
-            self.assertLessEqual(ops, ALLOWED_OPS)
+            graph = onnx.load(os.path.join(d, "movenet_test.onnx"))
+            self.assertEqual([o.version for o in graph.opset_import], [10])
+            self.assertLessEqual({n.op_type for n in graph.graph.node}, ALLOWED_OPS)
+            clips = [n for n in graph.graph.node if n.op_type == "Clip"]
+            self.assertEqual(len(clips), 35)  # every ReLU6 of MobileNetV2, as OpenCV's own ReLU6
+            # torch writes ReLU6 as Relu + Clip(max=6): one input, bounds as attributes.
+            self.assertTrue(all(len(n.input) == 1 and "max" in {a.name for a in n.attribute} for n in clips))
             with open(os.path.join(d, "movenet_test.yaml")) as f:
                 self.assertIn("(backbone movenet)", f.read())
             ckpt = os.path.join(d, "last.pt")  # export.py's reload path, without the pretrained file
