@@ -14,9 +14,9 @@ Every convolution records the TF.js node name whose kernel and bias it takes
 (`tf_name`), which is how training/pretrained/convert_movenet.py fills it.
 
 Export (OpenCV DNN 4.6) at ONNX_OPSET = 10, not the package's usual 11: there
-ReLU6 exports as Clip with min / max attributes, which OpenCV imports as its
-own ReLU6 and fuses into the convolution (at opset 11 Clip takes min / max as
-inputs and does not import; relu(x) - relu(x - 6) does, but measured 20-25 %
+ReLU6 exports as Relu + Clip with its bound as an attribute, which OpenCV
+imports as its own ReLU6 layer (at opset 11 Clip takes its bounds as inputs
+and does not import; relu(x) - relu(x - 6) does, but measured 20-25 %
 slower, 41 against 33 ms for the whole front graph at 256). Opset 10's Resize
 has no half-pixel mode, so the x2 bilinear upsampling is exported as an exact
 equivalent: edge replication by one pixel and a depthwise 4x4 transposed
@@ -25,6 +25,7 @@ concatenated zero row / column (F.pad exports as a Pad subgraph that does not
 import)."""
 
 import os
+import warnings
 
 import numpy as np
 import torch
@@ -61,20 +62,23 @@ _BILINEAR_X2_TAPS = np.array([0.25, 0.75, 0.75, 0.25], np.float32)
 
 
 def relu6(x):
+    # Exports as Relu + Clip(max=6): importable by OpenCV DNN at opset <= 10 only (ONNX_OPSET).
     return F.relu6(x)
 
 
-def upsample2x_bilinear(x):
+def upsample2x_bilinear(x, channels):
     """x2 bilinear, half-pixel centres, edges clamped (TF ResizeBilinear with
     half_pixel_centers, torch align_corners=False); in ONNX export a
-    replicate-pad + depthwise ConvTranspose that opset 10 and OpenCV DNN run."""
+    replicate-pad + depthwise ConvTranspose that opset 10 and OpenCV DNN run.
+    channels: x's channel count (a constant of the exported graph)."""
     if not torch.onnx.is_in_onnx_export():
         return F.interpolate(x, scale_factor=2.0, mode="bilinear", align_corners=False)
-    channels = int(x.shape[1])
     x = torch.cat([x[:, :, :1], x, x[:, :, -1:]], 2)
     x = torch.cat([x[:, :, :, :1], x, x[:, :, :, -1:]], 3)
     kernel = np.outer(_BILINEAR_X2_TAPS, _BILINEAR_X2_TAPS)
-    weight = torch.from_numpy(np.ascontiguousarray(np.broadcast_to(kernel, (channels, 1, 4, 4))))
+    with warnings.catch_warnings():  # the tracer notes that this becomes a constant: it is meant to
+        warnings.simplefilter("ignore", torch.jit.TracerWarning)
+        weight = torch.from_numpy(np.ascontiguousarray(np.broadcast_to(kernel, (channels, 1, 4, 4))))
     # Padding 3 crops the transposed conv's output so that output 0 is 0.25 x[-1] + 0.75 x[0], i.e. x[0].
     return F.conv_transpose2d(x, weight, stride=2, padding=3, groups=channels)
 
@@ -102,7 +106,8 @@ class TFConv(nn.Module):
         self.conv = nn.Conv2d(cin, cout, kernel, stride, total // 2, groups=groups, bias=bias)
 
     def forward(self, x):
-        if self.stride > 1 and (x.shape[2] % self.stride or x.shape[3] % self.stride):
+        # (not while tracing for ONNX: the export's sides are fixed and checked by its caller)
+        if self.stride > 1 and not torch.jit.is_tracing() and (x.shape[2] % self.stride or x.shape[3] % self.stride):
             raise ValueError(f"input sides {tuple(x.shape[2:])} must be multiples of the stride {self.stride}")
         x = self.conv(_zeros_after(_zeros_after(x, 2, self.extra), 3, self.extra))
         if self.act == "relu6":
@@ -189,7 +194,7 @@ class PyramidNeck(nn.Module):
     def forward(self, taps):
         y = self.laterals["32"](taps[32])
         for s in (16, 8, 4):
-            y = upsample2x_bilinear(y)
+            y = upsample2x_bilinear(y, NECK_CHANNELS[2 * s])
             y = self.smooth[str(s)](y + self.laterals[str(s)](taps[s]))
         return y
 
