@@ -56,7 +56,7 @@ def _strides(node):
 
 
 def convert(model_json):
-    """State dict of MovenetLightning (float32 tensors) filled from the graph;
+    """State dict of MoveNetLightning (float32 tensors) filled from the graph;
     checks every convolution's kind, stride, activation and shapes against the port."""
     nodes, weights, model = read_tfjs_graph(model_json)
     net = MN.MoveNetLightning()
