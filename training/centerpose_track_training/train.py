@@ -39,6 +39,10 @@ def parse_args(argv=None):
                    help="checkpoint to start from when the run folder has none (default: from scratch)")
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--lr", type=float, default=5e-4, help="Adam learning rate after warm-up")
+    p.add_argument("--backbone-lr-scale", type=float, default=1.0,
+                   help="learning rate factor of a pretrained backbone's layers (movenet: encoder and neck, "
+                        "not the stem, whose new input channels start at zero); below 1 keeps them near their "
+                        "real-image values")
     p.add_argument("--warmup", type=int, default=200, help="linear warm-up steps")
     p.add_argument("--lr-drops", type=float, nargs="*", default=[0.6, 0.85],
                    help="fractions of --steps where the rate drops 10x")
@@ -180,6 +184,21 @@ def unpack_history(packed):
     return history
 
 
+def parameter_groups(net, backbone_lr_scale):
+    """Adam parameter groups: the pretrained layers at backbone_lr_scale of the
+    rate (their "lr_scale"), everything else at the full rate. One group when
+    the scale is 1 or the network has no pretrained part."""
+    pretrained = []
+    if backbone_lr_scale != 1.0 and hasattr(net, "encoder") and hasattr(net, "neck"):
+        stem = set(id(q) for q in net.encoder.stem.parameters()) if hasattr(net.encoder, "stem") else set()
+        pretrained = [q for q in list(net.encoder.parameters()) + list(net.neck.parameters()) if id(q) not in stem]
+    if not pretrained:
+        return [dict(params=list(net.parameters()), lr_scale=1.0)]
+    ids = set(id(q) for q in pretrained)
+    rest = [q for q in net.parameters() if id(q) not in ids]
+    return [dict(params=rest, lr_scale=1.0), dict(params=pretrained, lr_scale=backbone_lr_scale)]
+
+
 def save_checkpoint(path, net, opt, step, a, history):
     tmp = path + ".tmp"
     torch.save(dict(model=net.state_dict(), optimizer=opt.state_dict(), step=step, args=vars(a),
@@ -242,14 +261,19 @@ def train(a):
     start_from = ckpt_path if os.path.isfile(ckpt_path) else a.resume_from
     # Pretrained weights only for a fresh run: a checkpoint replaces them.
     net = M.build_network(a.backbone, num_categories=len(dataset.categories), pretrained=not start_from)
-    opt = torch.optim.Adam(net.parameters(), lr=a.lr)
+    opt = torch.optim.Adam(parameter_groups(net, a.backbone_lr_scale), lr=a.lr)
     step, history = 0, []
     if start_from:
         # The run's own checkpoint first; else --resume-from (e.g. the committed
         # checkpoint of the shipped model, so a later session continues it).
         ckpt = torch.load(start_from, map_location="cpu")
         net.load_state_dict(ckpt["model"])
-        opt.load_state_dict(ckpt["optimizer"])
+        try:
+            opt.load_state_dict(ckpt["optimizer"])
+        except ValueError:
+            # Another grouping (--backbone-lr-scale changed, or a checkpoint of
+            # another run): the weights carry on, Adam's moments start afresh.
+            print("optimizer state of %s does not fit these parameter groups: Adam restarts" % start_from)
         step, history = ckpt["step"], unpack_history(ckpt["history"])
         print(f"resumed from {start_from} at step {step}", flush=True)
     print(f"{len(dataset)} samples in {len(dataset.sequences)} sequences, {M.count_parameters(net) / 1e6:.2f} M "
@@ -274,7 +298,7 @@ def train(a):
                     break  # the loader's workers saw the same signal
                 raise
             for g in opt.param_groups:
-                g["lr"] = learning_rate(a, step)
+                g["lr"] = learning_rate(a, step) * g.get("lr_scale", 1.0)
             outputs = net(batch["image"], batch["pre_img"], batch["pre_hm"], batch["pre_hm_hp"])
             total, terms = L.centerpose_track_loss(outputs, batch, a.loss_weights, a.kld_b)
             opt.zero_grad()

@@ -88,6 +88,21 @@ class MoveNetBackboneTest(unittest.TestCase):
                 self.assertEqual(float((reloaded(*x)["hm"] - net(*x)["hm"]).abs().max()), 0.0)
 
 
+class BackboneLearningRateTest(unittest.TestCase):
+    def test_pretrained_layers_get_the_scaled_rate_and_the_stem_the_full_one(self):
+        net = M.build_network("movenet", num_categories=1, pretrained=False)
+        groups = TR.parameter_groups(net, 0.1)
+        self.assertEqual([g["lr_scale"] for g in groups], [1.0, 0.1])
+        slow = set(id(q) for q in groups[1]["params"])
+        self.assertTrue(all(id(q) not in slow for q in net.encoder.stem.parameters()))
+        self.assertTrue(all(id(q) not in slow for q in net.heads.parameters()))
+        self.assertEqual(sum(len(g["params"]) for g in groups), len(list(net.parameters())))
+        self.assertGreater(len(slow), 0.5 * len(list(net.parameters())))
+        # Scale 1 or a network trained from scratch: one group.
+        self.assertEqual(len(TR.parameter_groups(net, 1.0)), 1)
+        self.assertEqual(len(TR.parameter_groups(M.build_network("tiny", num_categories=1), 0.1)), 1)
+
+
 class MoveNetTrainTest(unittest.TestCase):
     def test_trains_and_resumes(self):
         with tempfile.TemporaryDirectory() as d:
