@@ -13,7 +13,7 @@ find_package(catkin REQUIRED COMPONENTS
   diagnostic_msgs diagnostic_updater image_transport image_geometry cv_bridge
   tf2 tf2_ros tf2_geometry_msgs tf2_eigen rosbag message_generation)
 find_package(Eigen3 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d dnn)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d dnn freetype)
 find_package(nlohmann_json REQUIRED)
 find_package(yaml-cpp REQUIRED)
 

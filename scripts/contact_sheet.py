@@ -5,6 +5,9 @@ keypoints 0..8 numbered on the largest object (filled = visible, ring = hidden).
 
 usage: scripts/contact_sheet.py --sequence DIR --output FILE.png
            [--frames 0,50,100,...] [--columns 3] [--scale 1.0]
+       scripts/contact_sheet.py --root DIR --output FILE.png [--frames 5]
+           one frame (the first of --frames) of every sequence folder in DIR
+           (e.g. one per seed), with --plain to leave out the cuboids
 """
 import argparse
 import json
@@ -43,14 +46,43 @@ def draw_frame(image, frame, scale, label_object):
     return image
 
 
+def sheet_of_sequences(args):
+    index = int(args.frames.split(",")[0]) if args.frames else 0
+    tiles = []
+    for name in sorted(os.listdir(args.root)):
+        folder = os.path.join(args.root, name)
+        if not os.path.exists(os.path.join(folder, "annotation.json")):
+            continue
+        with open(os.path.join(folder, "annotation.json")) as f:
+            seq = json.load(f)
+        frame = seq["frames"][min(index, len(seq["frames"]) - 1)]
+        image = cv2.imread(os.path.join(folder, frame["image"]), cv2.IMREAD_COLOR)
+        if args.scale != 1.0:
+            image = cv2.resize(image, None, fx=args.scale, fy=args.scale, interpolation=cv2.INTER_LINEAR)
+        if not args.plain:
+            draw_frame(image, frame, args.scale, -1)
+        cv2.putText(image, "seed %d" % seq["seed"], (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1,
+                    cv2.LINE_AA)
+        tiles.append(image)
+    while len(tiles) % args.columns:
+        tiles.append(np.zeros_like(tiles[0]))
+    rows = [np.hstack(tiles[r:r + args.columns]) for r in range(0, len(tiles), args.columns)]
+    cv2.imwrite(args.output, np.vstack(rows))
+    print("wrote %s (%d sequences)" % (args.output, len(tiles)))
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--sequence", required=True, help="sequence folder (holds annotation.json)")
+    parser.add_argument("--sequence", help="sequence folder (holds annotation.json)")
+    parser.add_argument("--root", help="folder of sequence folders: one frame of each")
+    parser.add_argument("--plain", action="store_true", help="no cuboids drawn")
     parser.add_argument("--output", required=True)
     parser.add_argument("--frames", default="", help="comma-separated frame indices (default: 6 spread out)")
     parser.add_argument("--columns", type=int, default=3)
     parser.add_argument("--scale", type=float, default=1.0)
     args = parser.parse_args()
+    if args.root:
+        return sheet_of_sequences(args)
 
     with open(os.path.join(args.sequence, "annotation.json")) as f:
         seq = json.load(f)

@@ -9,6 +9,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "centerpose_track/render/distractors.h"
+
 namespace centerpose_track {
 namespace render {
 
@@ -89,6 +91,13 @@ std::vector<FrameObject> annotateFrame(const Scene& scene, const CameraIntrinsic
         const Eigen::Isometry3d T_camera_other = T_camera_world * scene.objects[j].T_world_object;
         visible = !segmentHitsCuboid(p_camera, T_camera_other, scene.objects[j].dimensions_m);
       }
+      // Distractors hide keypoints too (exactly: their faces are what is drawn).
+      for (size_t j = 0; j < scene.distractors.size() && visible; ++j)
+        for (const TexturedQuad& f : scene.distractors[j].faces)
+          if (segmentHitsFace(p_camera, f, T_camera_world)) {
+            visible = false;
+            break;
+          }
       fo.keypoint_visible[k] = visible;
     }
     // Visible fraction: visible pixels over the area of the projected silhouette

@@ -74,6 +74,7 @@ void Rasterizer::drawQuad(const TexturedQuad& quad, const Eigen::Isometry3d& T_c
 
   // 2. Clip the outline at the near plane to bound it on screen.
   std::vector<ClipVertex> poly = {{O, 0, 0}, {O + U, 1, 0}, {O + U + V, 1, 1}, {O + V, 0, 1}};
+  if (quad.triangle) poly.erase(poly.begin() + 2);  // a tighter screen bound
   std::vector<ClipVertex> clipped;
   for (size_t i = 0; i < poly.size(); ++i) {
     const ClipVertex &p = poly[i], &q = poly[(i + 1) % poly.size()];
@@ -141,6 +142,7 @@ void Rasterizer::drawQuad(const TexturedQuad& quad, const Eigen::Isometry3d& T_c
       const double inv_den = 1.0 / den;
       const double a = a_num * inv_den, b = b_num * inv_den;
       if (a < 0.0 || a >= 1.0 || b < 0.0 || b >= 1.0) continue;
+      if (quad.triangle && a + b >= 1.0) continue;
       depth_row[u] = static_cast<float>(inv_z);
       label_row[u] = quad.label;
       uchar* out = image_row + 3 * u;

@@ -12,6 +12,44 @@
 
 namespace centerpose_track {
 namespace render {
+
+// The six faces of a box, in the order of kCuboidFaces (front, back, right,
+// left, top, bottom), u right and v down as seen from outside.
+std::vector<TexturedQuad> boxFaceGeometry(const Eigen::Vector3d& dims) {
+  const double w = dims.x(), h = dims.y(), d = dims.z();
+  const double hx = w / 2, hy = h / 2, hz = d / 2;
+  auto quad = [](Eigen::Vector3d o, Eigen::Vector3d u, Eigen::Vector3d v) {
+    TexturedQuad q;
+    q.origin = o;
+    q.u_axis = u;
+    q.v_axis = v;
+    return q;
+  };
+  return {quad({-hx, hy, hz}, {w, 0, 0}, {0, -h, 0}),  quad({hx, hy, -hz}, {-w, 0, 0}, {0, -h, 0}),
+          quad({hx, hy, hz}, {0, 0, -d}, {0, -h, 0}),  quad({-hx, hy, -hz}, {0, 0, d}, {0, -h, 0}),
+          quad({-hx, hy, -hz}, {w, 0, 0}, {0, 0, d}),  quad({-hx, -hy, hz}, {w, 0, 0}, {0, 0, -d})};
+}
+
+// Splits a world-frame rectangle into nu x nv tiles of one texture (each tile
+// picks its own mip level).
+void addTiled(const Eigen::Vector3d& origin, const Eigen::Vector3d& u, const Eigen::Vector3d& v, double tile_m,
+              const std::shared_ptr<TexturePyramid>& tex, cv::Vec3b flat, std::vector<TexturedQuad>* out) {
+  const int nu = std::max(1, int(std::ceil(u.norm() / tile_m))), nv = std::max(1, int(std::ceil(v.norm() / tile_m)));
+  const double cols = tex ? tex->levels[0].cols : 1, rows = tex ? tex->levels[0].rows : 1;
+  for (int j = 0; j < nv; ++j)
+    for (int i = 0; i < nu; ++i) {
+      TexturedQuad q;
+      q.origin = origin + u * (double(i) / nu) + v * (double(j) / nv);
+      q.u_axis = u / nu;
+      q.v_axis = v / nv;
+      q.texture = tex;
+      q.texel_rect = cv::Rect2d(cols * i / nu, rows * j / nv, cols / nu, rows / nv);
+      q.flat_bgr = flat;
+      q.label = 0;
+      out->push_back(q);
+    }
+}
+
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -38,23 +76,6 @@ cv::Mat shade(const cv::Mat& tex, double factor, const cv::Scalar& tint) {
   return out;
 }
 
-// The six faces of a box, in the order of kCuboidFaces (front, back, right,
-// left, top, bottom), u right and v down as seen from outside.
-std::vector<TexturedQuad> boxFaceGeometry(const Eigen::Vector3d& dims) {
-  const double w = dims.x(), h = dims.y(), d = dims.z();
-  const double hx = w / 2, hy = h / 2, hz = d / 2;
-  auto quad = [](Eigen::Vector3d o, Eigen::Vector3d u, Eigen::Vector3d v) {
-    TexturedQuad q;
-    q.origin = o;
-    q.u_axis = u;
-    q.v_axis = v;
-    return q;
-  };
-  return {quad({-hx, hy, hz}, {w, 0, 0}, {0, -h, 0}),  quad({hx, hy, -hz}, {-w, 0, 0}, {0, -h, 0}),
-          quad({hx, hy, hz}, {0, 0, -d}, {0, -h, 0}),  quad({-hx, hy, -hz}, {0, 0, d}, {0, -h, 0}),
-          quad({-hx, hy, -hz}, {w, 0, 0}, {0, 0, d}),  quad({-hx, -hy, hz}, {w, 0, 0}, {0, 0, -d})};
-}
-
 void buildBoxFaces(const SceneOptions& options, const Light& light, int index, Rng& rng, SceneObject* object) {
   object->faces = boxFaceGeometry(object->dimensions_m);
   const PackageDesign design = samplePackageDesign(rng);
@@ -74,26 +95,6 @@ void buildBoxFaces(const SceneOptions& options, const Light& light, int index, R
     q.texture = std::make_shared<TexturePyramid>(shade(tex, factor, light.tint));
     q.texel_rect = cv::Rect2d(0, 0, size.width, size.height);
   }
-}
-
-// Splits a world-frame rectangle into nu x nv tiles of one texture (each tile
-// picks its own mip level).
-void addTiled(const Eigen::Vector3d& origin, const Eigen::Vector3d& u, const Eigen::Vector3d& v, double tile_m,
-              const std::shared_ptr<TexturePyramid>& tex, cv::Vec3b flat, std::vector<TexturedQuad>* out) {
-  const int nu = std::max(1, int(std::ceil(u.norm() / tile_m))), nv = std::max(1, int(std::ceil(v.norm() / tile_m)));
-  const double cols = tex ? tex->levels[0].cols : 1, rows = tex ? tex->levels[0].rows : 1;
-  for (int j = 0; j < nv; ++j)
-    for (int i = 0; i < nu; ++i) {
-      TexturedQuad q;
-      q.origin = origin + u * (double(i) / nu) + v * (double(j) / nv);
-      q.u_axis = u / nu;
-      q.v_axis = v / nv;
-      q.texture = tex;
-      q.texel_rect = cv::Rect2d(cols * i / nu, rows * j / nv, cols / nu, rows / nv);
-      q.flat_bgr = flat;
-      q.label = 0;
-      out->push_back(q);
-    }
 }
 
 // Darkens the floor texture where the objects cast shadows (projected along the

@@ -57,7 +57,8 @@ SequenceRenderer::SequenceRenderer(const RenderOptions& options, uint64_t seed) 
   // Texture resolution follows the rendered resolution (640 px wide = 1).
   scene_options.texel_scale = std::clamp(options_.width * options_.supersample / 640.0, 0.25, 1.5);
   // 1. Objects, 2. camera path around them, 3. room around the path, light, textures.
-  scene_ = sampleObjects(scene_options, rng);
+  const bool randomised = options_.domain.enabled;
+  scene_ = randomised ? sampleObjectsRandomised(scene_options, options_.domain, rng) : sampleObjects(scene_options, rng);
   TrajectoryOptions path;
   // Framed for a 4:3 view of the same horizontal field of view, whatever the
   // aspect: one seed is one scene at any size (a 16:9 frame sees a band of the
@@ -65,8 +66,20 @@ SequenceRenderer::SequenceRenderer(const RenderOptions& options, uint64_t seed) 
   path.vertical_fov_rad = 2.0 * std::atan(0.5 * (0.75 * camera.width) / camera.fy);
   path.jitter_scale = options_.jitter_scale;
   path.static_camera = options_.static_camera;
-  trajectory_ = CameraTrajectory(scene_.centre_world, scene_.radius_m, path, rng);
-  finishScene(scene_options, trajectory_.maxHorizontalDistance(), rng, &scene_);
+  if (randomised) {
+    Eigen::Vector3d target;
+    double radius = 0;
+    sampleFraming(scene_, options_.domain, rng, &target, &radius, &path);
+    trajectory_ = CameraTrajectory(target, radius, path, rng);
+    // The room is centred on the objects and must hold the camera's circle.
+    const double reach = trajectory_.maxHorizontalDistance() + (target - scene_.centre_world).head<2>().norm();
+    finishSceneRandomised(scene_options, options_.domain, reach, trajectory_.T_world_camera(0).translation(), rng,
+                          &scene_);
+    grey_ = rng.chance(options_.domain.grey_probability);
+  } else {
+    trajectory_ = CameraTrajectory(scene_.centre_world, scene_.radius_m, path, rng);
+    finishScene(scene_options, trajectory_.maxHorizontalDistance(), rng, &scene_);
+  }
   // 4. Camera: exposure time, auto-exposure drift, vignetting, noise levels.
   exposure_s_ = rng.uniform(1.0 / 120.0, 1.0 / 30.0);
   exposure_bias_ = rng.uniform(-0.15, 0.15);
@@ -115,6 +128,8 @@ RenderedFrame SequenceRenderer::render(int index) const {
     const Eigen::Isometry3d T_camera_object = T_camera_world * o.T_world_object;
     for (const TexturedQuad& q : o.faces) raster.drawQuad(q, T_camera_object, options_.debug_flat);
   }
+  for (const Distractor& d : scene_.distractors)
+    for (const TexturedQuad& q : d.faces) raster.drawQuad(q, T_camera_world, options_.debug_flat);
   for (const TexturedQuad& q : scene_.room) raster.drawQuad(q, T_camera_world, options_.debug_flat);
 
   RenderedFrame frame;
@@ -157,6 +172,12 @@ RenderedFrame SequenceRenderer::render(int index) const {
       applyExposureAndNoise(frame.image_bgr, gain, vignette_, noisy ? read_sigma_ : 0.0, noisy ? shot_sigma_ : 0.0,
                             noise_seed);
     }
+  }
+
+  if (grey_) {  // a mono sensor: one channel, written as B = G = R
+    cv::Mat grey;
+    cv::cvtColor(frame.image_bgr, grey, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(grey, frame.image_bgr, cv::COLOR_GRAY2BGR);
   }
 
   // 3. Ground truth.

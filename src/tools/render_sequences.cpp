@@ -10,6 +10,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "centerpose_track/render/photo_library.h"
 #include "centerpose_track/render/scene.h"
 #include "centerpose_track/render/scene_renderer.h"
 
@@ -35,6 +36,13 @@ void usage() {
          "  --static-camera    the camera does not move\n"
          "  --jitter X         hand tremor scale (default 1)\n"
          "  --debug-flat       flat colour per face, no texture/effects\n"
+         "  --domain-randomise photo textures, packaging prints, distractors, coloured\n"
+         "                     lights, grey frames, close-ups, boxes 3-60 cm on any face\n"
+         "  --photos DIR       photo folder (scripts/photo_assets.sh); implies --domain-randomise\n"
+         "  --grey-prob P --close-up-prob P --border-prob P --lying-prob P --table-prob P\n"
+         "                     per-sequence / per-object chances (defaults 0.15 0.2 0.2 0.5 0.5)\n"
+         "  --distractors MIN,MAX   distractors per scene (default 2,7)\n"
+         "  --lights N         at most N lights (default 3)\n"
          "  --jpeg [--jpeg-quality Q]   JPEG images instead of PNG\n"
          "  --threads N        OpenCV threads (default 1)\n"
          "  --quiet            no progress display\n";
@@ -57,6 +65,7 @@ int main(int argc, char** argv) {
   int sequences = 1, threads = 1;
   long long seed = 0;
   bool quiet = false;
+  std::string photos;
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -82,6 +91,20 @@ int main(int argc, char** argv) {
       else if (a == "--static-camera") options.static_camera = true;
       else if (a == "--jitter") options.jitter_scale = std::stod(value());
       else if (a == "--debug-flat") options.debug_flat = true;
+      else if (a == "--domain-randomise") options.domain.enabled = true;
+      else if (a == "--photos") photos = value(), options.domain.enabled = true;
+      else if (a == "--grey-prob") options.domain.grey_probability = std::stod(value());
+      else if (a == "--close-up-prob") options.domain.close_up_probability = std::stod(value());
+      else if (a == "--border-prob") options.domain.border_probability = std::stod(value());
+      else if (a == "--lying-prob") options.domain.lying_probability = std::stod(value());
+      else if (a == "--table-prob") options.domain.table_probability = std::stod(value());
+      else if (a == "--lights") options.domain.max_lights = std::stoi(value());
+      else if (a == "--distractors") {
+        const std::vector<double> range = parseList(value());
+        if (range.size() != 2) throw std::runtime_error("--distractors needs MIN,MAX");
+        options.domain.min_distractors = int(range[0]);
+        options.domain.max_distractors = int(range[1]);
+      }
       else if (a == "--jpeg") write.jpeg = true;
       else if (a == "--jpeg-quality") write.jpeg_quality = std::stoi(value());
       else if (a == "--threads") threads = std::stoi(value());
@@ -102,6 +125,14 @@ int main(int argc, char** argv) {
   if (!render::isKnownCategory(options.category)) {
     std::cerr << "render_sequences: unknown category '" << options.category << "'\n";
     return 2;
+  }
+  if (!photos.empty()) {
+    std::string error;
+    options.domain.photos = render::PhotoLibrary::load(photos, &error);
+    if (!options.domain.photos) {
+      std::cerr << "render_sequences: " << error << "\n";
+      return 2;
+    }
   }
   cv::setNumThreads(threads);
 

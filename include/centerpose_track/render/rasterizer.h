@@ -34,6 +34,9 @@ struct TexturedQuad {
   cv::Rect2d texel_rect;                              // part of level 0 it maps to
   cv::Vec3b flat_bgr{128, 128, 128};                  // used in flat mode or without texture
   uint16_t label = 0;                                 // written to the label buffer
+  // Only the half a + b < 1 (the triangle origin, origin + u, origin + v): lets
+  // round and irregular distractors be meshed without changing the quad path.
+  bool triangle = false;
 };
 
 class Rasterizer {

@@ -16,10 +16,16 @@
 namespace centerpose_track {
 namespace render {
 
-// Label buffer code: 0 = room, 1 + object_index * kLabelsPerObject + face.
+// Label buffer code: 0 = room, 1 + object_index * kLabelsPerObject + face,
+// kDistractorLabel = a distractor (it hides objects but is none).
 constexpr int kLabelsPerObject = 8;
-inline int labelObjectIndex(uint16_t label) { return label == 0 ? -1 : (label - 1) / kLabelsPerObject; }
-inline int labelFace(uint16_t label) { return label == 0 ? -1 : (label - 1) % kLabelsPerObject; }
+constexpr uint16_t kDistractorLabel = 0xFFFF;
+inline int labelObjectIndex(uint16_t label) {
+  return label == 0 || label == kDistractorLabel ? -1 : (label - 1) / kLabelsPerObject;
+}
+inline int labelFace(uint16_t label) {
+  return label == 0 || label == kDistractorLabel ? -1 : (label - 1) % kLabelsPerObject;
+}
 
 struct SceneObject {
   int id = 0;
@@ -27,6 +33,15 @@ struct SceneObject {
   Eigen::Vector3d dimensions_m{0.2, 0.3, 0.07};  // width x, height y, depth z
   Eigen::Isometry3d T_world_object = Eigen::Isometry3d::Identity();
   std::vector<TexturedQuad> faces;  // in the object frame
+};
+
+// Something that is not an annotated object but hides and confuses (domain
+// randomisation): a can, a ball, a book, a sheet of paper, a lump. Its faces are
+// in the world frame and carry kDistractorLabel.
+struct Distractor {
+  std::string kind;
+  std::vector<TexturedQuad> faces;
+  std::vector<Eigen::Vector3d> points_world;  // its vertices (shadows, bounds)
 };
 
 struct Light {
@@ -49,6 +64,7 @@ struct SceneOptions {
 struct Scene {
   std::vector<SceneObject> objects;
   std::vector<TexturedQuad> room;  // floor tiles, walls, ceiling, in the world frame
+  std::vector<Distractor> distractors;  // none unless domain-randomised
   Light light;
   Eigen::Vector3d centre_world = Eigen::Vector3d::Zero();  // of the objects' bounding sphere
   double radius_m = 0.3;
@@ -69,6 +85,15 @@ Scene sampleObjects(const SceneOptions& options, Rng& rng);
 // objects with half-size at least min_half_extent_m (so the camera stays inside)
 // and the objects' shadows baked into the floor.
 void finishScene(const SceneOptions& options, double min_half_extent_m, Rng& rng, Scene* scene);
+
+// The six faces of a box of dimensions (object frame), in the order of
+// kCuboidFaces (front, back, right, left, top, bottom), u right and v down as
+// seen from outside; no texture or label yet.
+std::vector<TexturedQuad> boxFaceGeometry(const Eigen::Vector3d& dimensions_m);
+// Splits a world-frame rectangle into tiles of about tile_m that share one
+// texture (each tile picks its own mip level); appends them to out (label 0).
+void addTiled(const Eigen::Vector3d& origin, const Eigen::Vector3d& u, const Eigen::Vector3d& v, double tile_m,
+              const std::shared_ptr<TexturePyramid>& texture, cv::Vec3b flat_bgr, std::vector<TexturedQuad>* out);
 
 // The flat colour of face f of object i in the debug mode (distinct per face).
 cv::Vec3b debugFaceColour(int object_index, int face);

@@ -13,6 +13,7 @@
 #include "centerpose_track/core/camera.h"
 #include "centerpose_track/io/sequence.h"
 #include "centerpose_track/render/camera_trajectory.h"
+#include "centerpose_track/render/domain_randomisation.h"
 #include "centerpose_track/render/scene.h"
 
 namespace centerpose_track {
@@ -36,6 +37,10 @@ struct RenderOptions {
   // Debug mode: a flat colour per face (debugFaceColour), grey room, no shading,
   // texture, blur, noise or exposure change.
   bool debug_flat = false;
+  // Domain randomisation (domain_randomisation.h); off: the renders of before,
+  // bit for bit. With debug_flat it keeps the shapes, poses, framing and
+  // distractors but draws flat colours.
+  DomainRandomisation domain;
 };
 
 struct RenderedFrame {
@@ -69,6 +74,7 @@ class SequenceRenderer {
   double exposure_bias_ = 0.0, exposure_s_ = 1.0 / 60.0, read_sigma_ = 0.0, shot_sigma_ = 0.0;
   double exposure_amp_[2] = {0, 0}, exposure_freq_[2] = {0, 0}, exposure_phase_[2] = {0, 0};
   cv::Mat vignette_, map_x_, map_y_;
+  bool grey_ = false;  // a mono camera: every frame grey
 };
 
 struct WriteOptions {

@@ -1,0 +1,31 @@
+// Distractor objects of the domain-randomised scenes: cylinders (cans, mugs,
+// bottles), spheres (balls, fruit), flat slabs (paper, books, keyboards) and
+// irregular lumps, standing near the boxes so that they hide parts of them from
+// some viewpoints. They carry kDistractorLabel and are not annotated.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "centerpose_track/render/lighting.h"
+#include "centerpose_track/render/photo_library.h"
+#include "centerpose_track/render/rng.h"
+#include "centerpose_track/render/scene.h"
+
+namespace centerpose_track {
+namespace render {
+
+// count distractors on the plane z = 0 around the objects (not overlapping them),
+// shaded by rig. photos may be null.
+std::vector<Distractor> makeDistractors(int count, const Scene& scene, const LightRig& rig,
+                                        const PhotoLibrary* photos, Rng& rng);
+
+// True if the segment from the camera centre to p_camera (before p) crosses the
+// face (world frame; a triangle if face.triangle).
+bool segmentHitsFace(const Eigen::Vector3d& p_camera, const TexturedQuad& face_world,
+                     const Eigen::Isometry3d& T_camera_world);
+
+}  // namespace render
+}  // namespace centerpose_track
