@@ -75,7 +75,7 @@ SequenceRenderer::SequenceRenderer(const RenderOptions& options, uint64_t seed) 
     const double reach = trajectory_.maxHorizontalDistance() + (target - scene_.centre_world).head<2>().norm();
     finishSceneRandomised(scene_options, options_.domain, reach, trajectory_.T_world_camera(0).translation(), rng,
                           &scene_);
-    grey_ = rng.chance(options_.domain.grey_probability);
+    grey_ = rng.chance(options_.domain.grey_probability) && !options_.debug_flat;
   } else {
     trajectory_ = CameraTrajectory(scene_.centre_world, scene_.radius_m, path, rng);
     finishScene(scene_options, trajectory_.maxHorizontalDistance(), rng, &scene_);
