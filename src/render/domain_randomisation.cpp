@@ -62,7 +62,7 @@ void addBlock(const Eigen::Vector3d& c, const Eigen::Vector3d& half, const cv::M
 }  // namespace
 
 Eigen::Vector3d sampleRandomisedDimensions(Rng& rng) {
-  const double longest = std::exp(rng.uniform(std::log(0.05), std::log(0.6)));
+  const double longest = std::exp(rng.uniform(std::log(0.03), std::log(0.6)));
   Eigen::Vector3d d;
   for (int a = 0; a < 3; ++a) d[a] = std::max(0.03, longest / std::exp(rng.uniform(0.0, std::log(6.0))));
   d[rng.uniformInt(0, 2)] = longest;
@@ -193,10 +193,10 @@ void finishSceneRandomised(const SceneOptions& options, const DomainRandomisatio
   const double floor_z = table ? -rng.uniform(0.68, 0.8) : 0.0;
   const double height = rng.uniform(2.4, 3.0);
   const double ex = x_max - x_min, ey = y_max - y_min;
-  const double floor_ppm = options.texel_scale * std::min(300.0, 3000.0 / std::max(ex, ey));
+  const double floor_ppm = options.texel_scale * std::min(400.0, 3600.0 / std::max(ex, ey));
   const double wall_ppm = options.texel_scale * std::min(150.0, 2400.0 / std::max(ex, ey));
   cv::Mat floor;
-  if (surfaces) floor = tiledPhoto(*photos, cv::Size(int(ex * floor_ppm), int(ey * floor_ppm)), floor_ppm, rng.uniform(0.4, 1.5), rng);
+  if (surfaces) floor = tiledPhoto(*photos, cv::Size(int(ex * floor_ppm), int(ey * floor_ppm)), floor_ppm, rng.uniform(0.25, 0.8), rng);
   if (floor.empty()) floor = makeFloorTexture(cv::Size(int(ex * floor_ppm), int(ey * floor_ppm)), floor_ppm, rng);
   if (!table) bakePlaneShadows(casters, rig, 0.0, x_min, y_max, floor_ppm, &floor);
   auto& room = scene->room;
@@ -213,7 +213,7 @@ void finishSceneRandomised(const SceneOptions& options, const DomainRandomisatio
     const double ppm = options.texel_scale * std::min(500.0, 1600.0 / std::max(hx, hy));
     const cv::Size size(std::max(8, int(2 * hx * ppm)), std::max(8, int(2 * hy * ppm)));
     cv::Mat top;
-    if (surfaces) top = tiledPhoto(*photos, size, ppm, rng.uniform(0.5, 2.0), rng);
+    if (surfaces) top = tiledPhoto(*photos, size, ppm, rng.uniform(0.3, 1.0), rng);
     if (top.empty()) top = makeFloorTexture(size, ppm, rng);
     bakePlaneShadows(casters, rig, 0.0, c.x() - hx, c.y() + hy, ppm, &top);
     const Eigen::Vector3d to(c.x() - hx, c.y() + hy, 0.0), tu(2 * hx, 0, 0), tv(0, -2 * hy, 0);

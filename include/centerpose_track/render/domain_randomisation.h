@@ -33,7 +33,7 @@ struct DomainRandomisation {
 };
 
 // Box dimensions (width x, height y, depth z) in metres: the longest side
-// 5-60 cm, the others 1 to 6 times shorter, none under 3 cm; cubes, trays, long
+// 3-60 cm, the others 1 to 6 times shorter, none under 3 cm; cubes, trays, long
 // boxes and plates all occur.
 Eigen::Vector3d sampleRandomisedDimensions(Rng& rng);
 
