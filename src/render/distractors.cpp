@@ -211,8 +211,8 @@ bool segmentHitsFace(const Eigen::Vector3d& p_camera, const TexturedQuad& f, con
   return f.triangle ? a + b <= 1.0 : (a <= 1.0 && b <= 1.0);
 }
 
-std::vector<Distractor> makeDistractors(int count, const Scene& scene, const LightRig& rig, const PhotoLibrary* photos,
-                                        Rng& rng) {
+std::vector<Distractor> makeDistractors(int count, const Scene& scene, const Eigen::Vector3d& viewpoint,
+                                        const LightRig& rig, const PhotoLibrary* photos, Rng& rng) {
   const PhotoLibrary* lib = photos && !photos->empty() ? photos : nullptr;
   // Footprints taken so far: the boxes, then each distractor.
   std::vector<std::pair<Eigen::Vector2d, double>> taken;
@@ -224,10 +224,17 @@ std::vector<Distractor> makeDistractors(int count, const Scene& scene, const Lig
     const double r = kind == 2 ? 0.2 : rng.uniform(0.025, 0.12);
     Eigen::Vector2d at = scene.centre_world.head<2>();
     bool placed = false;
+    // The first one, a third of the time, in the foreground: 30-70 % of the way
+    // from the group towards the camera.
+    const Eigen::Vector2d towards = viewpoint.head<2>() - scene.centre_world.head<2>();
+    const bool foreground = i == 0 && rng.chance(0.35) && towards.norm() > 0.5;  // not in close-ups
     for (int attempt = 0; attempt < 40 && !placed; ++attempt) {
       // Close to the group: 0.3 to 1.6 group radii from its centre.
       const double ang = rng.uniform(0, 2 * kPi), dist = scene.radius_m * rng.uniform(0.3, 1.6) + r;
       at = scene.centre_world.head<2>() + dist * Eigen::Vector2d(std::cos(ang), std::sin(ang));
+      if (foreground && attempt < 20)
+        at = scene.centre_world.head<2>() + rng.uniform(0.3, 0.7) * towards +
+             scene.radius_m * Eigen::Vector2d(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5));
       placed = true;
       for (const auto& t : taken) placed &= (at - t.first).norm() > t.second + r + 0.01;
     }

@@ -173,7 +173,7 @@ void finishSceneRandomised(const SceneOptions& options, const DomainRandomisatio
   }
   // 3. Distractors around them.
   scene->distractors = makeDistractors(rng.uniformInt(dr.min_distractors, std::max(dr.min_distractors, dr.max_distractors)),
-                                       *scene, rig, photos, rng);
+                                       *scene, viewpoint, rig, photos, rng);
   std::vector<std::vector<Eigen::Vector3d>> casters;
   for (const SceneObject& o : scene->objects) {
     casters.emplace_back();

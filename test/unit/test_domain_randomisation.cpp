@@ -17,6 +17,7 @@
 #include "centerpose_track/render/distractors.h"
 #include "centerpose_track/render/domain_randomisation.h"
 #include "centerpose_track/render/ground_truth.h"
+#include "centerpose_track/render/packaging.h"
 #include "centerpose_track/render/photo_library.h"
 #include "centerpose_track/render/rasterizer.h"
 #include "centerpose_track/render/scene_renderer.h"
@@ -376,4 +377,29 @@ TEST(DomainRandomisationTest, PhotoLibraryReadsItsListAndSamples) {
   EXPECT_FALSE(PhotoLibrary::load(dir.string(), &error));
   EXPECT_NE(error.find("missing"), std::string::npos);
   fs::remove_all(dir);
+}
+
+// The packaging design is drawn on the unfolded box: across a fold (front to
+// right side, top to front) the print continues, between faces that do not
+// meet it does not.
+TEST(DomainRandomisationTest, PackagingPrintRunsOverTheFolds) {
+  const auto photos = fixturePhotos();
+  double across_fold = 0, apart = 0;
+  for (uint64_t seed = 0; seed < 30; ++seed) {
+    Rng rng(seed);
+    const std::vector<cv::Mat> f = makePackagingTextures(Eigen::Vector3d(0.2, 0.3, 0.1), 600, photos.get(), rng);
+    ASSERT_EQ(f.size(), 6u);
+    const cv::Mat &front = f[0], &right = f[2], &left = f[3], &top = f[4];
+    EXPECT_EQ(front.rows, right.rows);
+    EXPECT_EQ(front.cols, top.cols);
+    // One column / row in from the 1-texel fold line on each side.
+    auto diff = [](const cv::Mat& a, const cv::Mat& b) {
+      cv::Mat d;
+      cv::absdiff(a, b, d);
+      return cv::mean(d)[0] + cv::mean(d)[1] + cv::mean(d)[2];
+    };
+    across_fold += diff(front.col(front.cols - 2), right.col(1)) + diff(top.row(top.rows - 2), front.row(1));
+    apart += diff(front.col(front.cols - 2), left.col(1)) + diff(top.row(1), front.row(1));
+  }
+  EXPECT_LT(across_fold, 0.5 * apart) << across_fold << " vs " << apart;
 }

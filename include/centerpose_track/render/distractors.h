@@ -18,9 +18,10 @@ namespace centerpose_track {
 namespace render {
 
 // count distractors on the plane z = 0 around the objects (not overlapping them),
-// shaded by rig. photos may be null.
-std::vector<Distractor> makeDistractors(int count, const Scene& scene, const LightRig& rig,
-                                        const PhotoLibrary* photos, Rng& rng);
+// shaded by rig; now and then one stands between the objects and viewpoint_world
+// (the camera's first position), in the foreground. photos may be null.
+std::vector<Distractor> makeDistractors(int count, const Scene& scene, const Eigen::Vector3d& viewpoint_world,
+                                        const LightRig& rig, const PhotoLibrary* photos, Rng& rng);
 
 // True if the segment from the camera centre to p_camera (before p) crosses the
 // face (world frame; a triangle if face.triangle).
