@@ -150,30 +150,51 @@ void finishSceneRandomised(const SceneOptions& options, const DomainRandomisatio
                            const Eigen::Vector3d& viewpoint, Rng& rng, Scene* scene) {
   const PhotoLibrary* photos = dr.photos && !dr.photos->empty() ? dr.photos.get() : nullptr;
   const bool surfaces = photos && photos->count(PhotoKind::kSurface) > 0;
-  // 1. Lights.
+  // 1. Lights; the boxes block them (cast shadows onto each other and the distractors).
   const LightRig rig = sampleLightRig(dr.max_lights, viewpoint, rng);
   scene->light.ambient = rig.ambient_bgr[1];
   scene->light.direction_world = rig.sources.front().direction_world;
-  // 2. Packaging on the boxes, lit per texel (highlights on glossy print).
+  LightRig shadowed = rig;
+  for (size_t i = 0; i < scene->objects.size(); ++i) {
+    auto c = std::make_shared<ShadowCaster>();
+    c->id = int(i);
+    c->is_box = true;
+    c->T_world_box = scene->objects[i].T_world_object;
+    c->box_dimensions_m = scene->objects[i].dimensions_m;
+    c->centre_world = c->T_world_box.translation();
+    c->radius_m = 0.5 * c->box_dimensions_m.norm();
+    shadowed.casters.push_back(c);
+  }
+  // 2. Distractors around the boxes; then they block the light too.
+  scene->distractors = makeDistractors(rng.uniformInt(dr.min_distractors, std::max(dr.min_distractors, dr.max_distractors)),
+                                       *scene, viewpoint, shadowed, photos, rng);
+  for (size_t j = 0; j < scene->distractors.size(); ++j) {
+    const Distractor& d = scene->distractors[j];
+    auto c = std::make_shared<ShadowCaster>();
+    c->id = 1000 + int(j);
+    c->faces = d.faces;
+    for (const Eigen::Vector3d& p : d.points_world) c->centre_world += p / double(d.points_world.size());
+    for (const Eigen::Vector3d& p : d.points_world) c->radius_m = std::max(c->radius_m, (p - c->centre_world).norm());
+    shadowed.casters.push_back(c);
+  }
+  // 3. Packaging on the boxes, lit per texel (highlights on glossy print, shadows of the others).
   for (size_t i = 0; i < scene->objects.size(); ++i) {
     SceneObject& o = scene->objects[i];
     o.faces = boxFaceGeometry(o.dimensions_m);
     const std::vector<cv::Mat> tex =
         makePackagingTextures(o.dimensions_m, options.object_texels_per_m * options.texel_scale, photos, rng);
     const double gloss = rng.chance(0.5) ? rng.uniform(0.1, 0.7) : 0.0;
+    shadowed.receiver_id = int(i);
     for (int f = 0; f < 6; ++f) {
       TexturedQuad& q = o.faces[f];
       q.label = static_cast<uint16_t>(1 + int(i) * kLabelsPerObject + f);
       q.flat_bgr = debugFaceColour(int(i), f);
       const Eigen::Vector3d origin_w = o.T_world_object * q.origin;
       q.texture = pyramid(shadeSurface(tex[f], origin_w, o.T_world_object.linear() * q.u_axis,
-                                       o.T_world_object.linear() * q.v_axis, rig, gloss));
+                                       o.T_world_object.linear() * q.v_axis, shadowed, gloss));
       q.texel_rect = cv::Rect2d(0, 0, tex[f].cols, tex[f].rows);
     }
   }
-  // 3. Distractors around them.
-  scene->distractors = makeDistractors(rng.uniformInt(dr.min_distractors, std::max(dr.min_distractors, dr.max_distractors)),
-                                       *scene, viewpoint, rig, photos, rng);
   std::vector<std::vector<Eigen::Vector3d>> casters;
   for (const SceneObject& o : scene->objects) {
     casters.emplace_back();

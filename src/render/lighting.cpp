@@ -8,11 +8,35 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "centerpose_track/render/distractors.h"
+#include "centerpose_track/render/ground_truth.h"
+
 namespace centerpose_track {
 namespace render {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kGrid = 12;  // shading samples per face side
+
+// True if a caster blocks the ray from p towards a distant light along dir.
+bool inShadow(const Eigen::Vector3d& p, const Eigen::Vector3d& dir, const LightRig& rig) {
+  constexpr double kReach_m = 20.0;
+  Eigen::Isometry3d T_start_world = Eigen::Isometry3d::Identity();
+  T_start_world.translation() = -p;
+  const Eigen::Vector3d end = kReach_m * dir;  // in the frame with the start at the origin
+  for (const auto& c : rig.casters) {
+    if (c->id == rig.receiver_id) continue;
+    const Eigen::Vector3d to_c = c->centre_world - p;
+    const double along = to_c.dot(dir);
+    if (along < -c->radius_m || to_c.squaredNorm() - along * along > c->radius_m * c->radius_m) continue;
+    if (c->is_box) {
+      if (segmentHitsCuboid(end, T_start_world * c->T_world_box, c->box_dimensions_m)) return true;
+      continue;
+    }
+    for (const TexturedQuad& f : c->faces)
+      if (segmentHitsFace(end, f, T_start_world)) return true;
+  }
+  return false;
+}
 
 // Diffuse (per channel) and highlight (grey) light at a point.
 void lightAt(const Eigen::Vector3d& p, const Eigen::Vector3d& n, const LightRig& rig, double gloss,
@@ -21,7 +45,8 @@ void lightAt(const Eigen::Vector3d& p, const Eigen::Vector3d& n, const LightRig&
   for (int c = 0; c < 3; ++c) (*diffuse)[c] = float(rig.ambient_bgr[c]);
   *highlight = 0.0f;
   for (const LightRig::Source& s : rig.sources) {
-    const double lambert = std::max(0.0, n.dot(s.direction_world));
+    double lambert = std::max(0.0, n.dot(s.direction_world));
+    if (lambert > 0 && !rig.casters.empty() && inShadow(p + 1e-4 * n, s.direction_world, rig)) lambert = 0.0;
     for (int c = 0; c < 3; ++c) (*diffuse)[c] += float(lambert * s.colour_bgr[c]);
     if (gloss > 0 && lambert > 0) {
       const Eigen::Vector3d h = (s.direction_world + view).normalized();

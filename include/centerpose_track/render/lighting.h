@@ -9,10 +9,24 @@
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
+#include "centerpose_track/render/rasterizer.h"
 #include "centerpose_track/render/rng.h"
 
 namespace centerpose_track {
 namespace render {
+
+// Something that blocks the lights, so that boxes and distractors shade one
+// another: a box exactly (its cuboid), any other shape by its faces (world
+// frame) once the ray meets its bounding sphere.
+struct ShadowCaster {
+  int id = -1;  // a surface does not shadow itself: the rig's receiver_id is skipped
+  bool is_box = false;
+  Eigen::Isometry3d T_world_box = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d box_dimensions_m = Eigen::Vector3d::Zero();
+  std::vector<TexturedQuad> faces;
+  Eigen::Vector3d centre_world = Eigen::Vector3d::Zero();
+  double radius_m = 0.0;
+};
 
 struct LightRig {
   struct Source {
@@ -22,6 +36,8 @@ struct LightRig {
   cv::Scalar ambient_bgr{0.5, 0.5, 0.5};
   std::vector<Source> sources;
   Eigen::Vector3d viewpoint_world{0, 0, 1};    // where highlights are seen from
+  std::vector<std::shared_ptr<const ShadowCaster>> casters;  // none: no cast shadows
+  int receiver_id = -1;                                      // the caster being shaded
 };
 
 LightRig sampleLightRig(int max_lights, const Eigen::Vector3d& viewpoint_world, Rng& rng);
