@@ -250,6 +250,9 @@ std::vector<Distractor> makeDistractors(int count, const Scene& scene, const Eig
       const Eigen::Vector3d radii(r * rng.uniform(0.5, 1.0), r * rng.uniform(0.5, 1.0), r * rng.uniform(0.3, 1.2));
       out.push_back(makeBlob(Eigen::Vector3d(at.x(), at.y(), 0), radii, rng.uniform(0.15, 0.35), 1, rig, rng));
     }
+    Distractor& d = out.back();
+    for (const Eigen::Vector3d& p : d.points_world) d.centre_world += p / double(d.points_world.size());
+    for (const Eigen::Vector3d& p : d.points_world) d.radius_m = std::max(d.radius_m, (p - d.centre_world).norm() + 1e-6);
   }
   return out;
 }

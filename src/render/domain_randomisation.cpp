@@ -173,8 +173,8 @@ void finishSceneRandomised(const SceneOptions& options, const DomainRandomisatio
     auto c = std::make_shared<ShadowCaster>();
     c->id = 1000 + int(j);
     c->faces = d.faces;
-    for (const Eigen::Vector3d& p : d.points_world) c->centre_world += p / double(d.points_world.size());
-    for (const Eigen::Vector3d& p : d.points_world) c->radius_m = std::max(c->radius_m, (p - c->centre_world).norm());
+    c->centre_world = d.centre_world;
+    c->radius_m = d.radius_m;
     shadowed.casters.push_back(c);
   }
   // 3. Packaging on the boxes, lit per texel (highlights on glossy print, shadows of the others).

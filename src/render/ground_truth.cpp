@@ -92,12 +92,19 @@ std::vector<FrameObject> annotateFrame(const Scene& scene, const CameraIntrinsic
         visible = !segmentHitsCuboid(p_camera, T_camera_other, scene.objects[j].dimensions_m);
       }
       // Distractors hide keypoints too (exactly: their faces are what is drawn).
-      for (size_t j = 0; j < scene.distractors.size() && visible; ++j)
-        for (const TexturedQuad& f : scene.distractors[j].faces)
+      for (size_t j = 0; j < scene.distractors.size() && visible; ++j) {
+        const Distractor& d = scene.distractors[j];
+        if (d.radius_m > 0) {  // the segment misses the bounding sphere: skip the faces
+          const Eigen::Vector3d c = T_camera_world * d.centre_world;
+          const double t = std::clamp(c.dot(p_camera) / p_camera.squaredNorm(), 0.0, 1.0);
+          if ((c - t * p_camera).norm() > d.radius_m) continue;
+        }
+        for (const TexturedQuad& f : d.faces)
           if (segmentHitsFace(p_camera, f, T_camera_world)) {
             visible = false;
             break;
           }
+      }
       fo.keypoint_visible[k] = visible;
     }
     // Visible fraction: visible pixels over the area of the projected silhouette

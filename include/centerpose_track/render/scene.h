@@ -42,6 +42,9 @@ struct Distractor {
   std::string kind;
   std::vector<TexturedQuad> faces;
   std::vector<Eigen::Vector3d> points_world;  // its vertices (shadows, bounds)
+  // Bounding sphere (radius 0: none, every face is tested).
+  Eigen::Vector3d centre_world = Eigen::Vector3d::Zero();
+  double radius_m = 0.0;
 };
 
 struct Light {
