@@ -243,7 +243,8 @@ std::vector<Distractor> makeDistractors(int count, const Scene& scene, const Eig
     if (kind == 0) {
       out.push_back(makeCylinder(at, r * rng.uniform(0.4, 0.8), rng.uniform(0.05, 0.35), rig, lib, rng));
     } else if (kind == 1) {
-      out.push_back(makeBlob(Eigen::Vector3d(at.x(), at.y(), 0), Eigen::Vector3d::Constant(r * 0.8), 0.0, 2, rig, rng));
+      // 80 facets look round enough below about 6 cm; bigger balls get 320.
+      out.push_back(makeBlob(Eigen::Vector3d(at.x(), at.y(), 0), Eigen::Vector3d::Constant(r * 0.8), 0.0, r > 0.075 ? 2 : 1, rig, rng));
     } else if (kind == 2) {
       out.push_back(makeSlab(at, rng.uniform(0, 2 * kPi), rng, rig, lib));
     } else {

@@ -32,6 +32,21 @@ CameraIntrinsics supersampled(const CameraIntrinsics& c, int s) {
   out.cy = (c.cy + 0.5) * s - 0.5;
   return out;
 }
+
+// True if a sphere (camera frame) lies wholly outside the view: behind the
+// camera or beyond one of the four planes through the image borders. Saves the
+// per-face setup of distractors out of sight (they would draw nothing).
+bool outsideView(const CameraIntrinsics& c, const Eigen::Vector3d& centre, double radius) {
+  if (centre.z() < -radius) return true;
+  const double left = -(c.cx + 0.5) / c.fx, right = (c.width - 0.5 - c.cx) / c.fx;
+  const double top = -(c.cy + 0.5) / c.fy, bottom = (c.height - 0.5 - c.cy) / c.fy;
+  auto beyond = [&](double slope, double coordinate, double sign) {
+    // Signed distance from the plane coordinate = slope * z (positive inside).
+    return sign * (coordinate - slope * centre.z()) / std::sqrt(1.0 + slope * slope) < -radius;
+  };
+  return beyond(left, centre.x(), 1.0) || beyond(right, centre.x(), -1.0) || beyond(top, centre.y(), 1.0) ||
+         beyond(bottom, centre.y(), -1.0);
+}
 }  // namespace
 
 CameraIntrinsics SequenceRenderer::intrinsicsFor(const RenderOptions& o) {
@@ -128,8 +143,11 @@ RenderedFrame SequenceRenderer::render(int index) const {
     const Eigen::Isometry3d T_camera_object = T_camera_world * o.T_world_object;
     for (const TexturedQuad& q : o.faces) raster.drawQuad(q, T_camera_object, options_.debug_flat);
   }
-  for (const Distractor& d : scene_.distractors)
+  const CameraIntrinsics raster_camera = supersampled(camera, s);
+  for (const Distractor& d : scene_.distractors) {
+    if (d.radius_m > 0 && outsideView(raster_camera, T_camera_world * d.centre_world, d.radius_m)) continue;
     for (const TexturedQuad& q : d.faces) raster.drawQuad(q, T_camera_world, options_.debug_flat);
+  }
   for (const TexturedQuad& q : scene_.room) raster.drawQuad(q, T_camera_world, options_.debug_flat);
 
   RenderedFrame frame;
