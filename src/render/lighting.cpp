@@ -88,16 +88,21 @@ cv::Mat shadeSurface(const cv::Mat& texture, const Eigen::Vector3d& origin, cons
       const Eigen::Vector3d p = origin + u * ((i + 0.5) / kGrid) + v * ((j + 0.5) / kGrid);
       lightAt(p, n, rig, gloss, &diffuse.at<cv::Vec3f>(j, i), &highlight.at<float>(j, i));
     }
-  cv::Mat d_big, h_big, f;
-  cv::resize(diffuse, d_big, texture.size(), 0, 0, cv::INTER_LINEAR);
-  cv::resize(highlight, h_big, texture.size(), 0, 0, cv::INTER_LINEAR);
-  texture.convertTo(f, CV_32FC3);
-  cv::multiply(f, d_big, f);
-  cv::Mat h3;
-  cv::merge(std::vector<cv::Mat>{h_big, h_big, h_big}, h3);
-  f += h3 * 255.0;
-  cv::Mat out;
-  f.convertTo(out, CV_8UC3);
+  // 8-bit arithmetic at full size (the floor has millions of texels): the gain
+  // in hundredths (up to 2.55), the highlight in grey levels.
+  cv::Mat gain8, gain_big, out;
+  diffuse.convertTo(gain8, CV_8UC3, 100.0);
+  cv::resize(gain8, gain_big, texture.size(), 0, 0, cv::INTER_LINEAR);
+  cv::multiply(texture, gain_big, out, 1.0 / 100.0);
+  double max_highlight = 0;
+  cv::minMaxLoc(highlight, nullptr, &max_highlight);
+  if (max_highlight > 0.5 / 255.0) {
+    cv::Mat h8, h_big, h3;
+    highlight.convertTo(h8, CV_8U, 255.0);
+    cv::resize(h8, h_big, texture.size(), 0, 0, cv::INTER_LINEAR);
+    cv::cvtColor(h_big, h3, cv::COLOR_GRAY2BGR);
+    cv::add(out, h3, out);
+  }
   return out;
 }
 
