@@ -23,28 +23,27 @@ cv::Vec3b randomColourVec(Rng& rng, double lo = 20, double hi = 240) {
   return cv::Vec3b(uchar(rng.uniform(lo, hi)), uchar(rng.uniform(lo, hi)), uchar(rng.uniform(lo, hi)));
 }
 
-// A flat-coloured triangle a, b, c (counter-clockwise seen from outside).
-TexturedQuad triangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c, cv::Vec3b colour,
-                      const LightRig& rig, double gloss) {
+// A flat-coloured triangle a, b, c (counter-clockwise seen from outside),
+// unlit: shadeDistractor lights it once every distractor exists.
+TexturedQuad triangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c, cv::Vec3b colour) {
   TexturedQuad q;
   q.origin = a;
   q.u_axis = c - a;  // v x u = (b - a) x (c - a): the outward normal
   q.v_axis = b - a;
   q.triangle = true;
   q.label = kDistractorLabel;
-  q.flat_bgr = shadeColour(colour, (a + b + c) / 3.0, q.v_axis.cross(q.u_axis), rig, gloss);
+  q.flat_bgr = colour;
   return q;
 }
 
-// A textured parallelogram (normal v x u outward), shaded per texel.
-TexturedQuad panel(const Eigen::Vector3d& o, const Eigen::Vector3d& u, const Eigen::Vector3d& v, const cv::Mat& tex,
-                   const LightRig& rig, double gloss) {
+// A textured parallelogram (normal v x u outward), unlit like triangle().
+TexturedQuad panel(const Eigen::Vector3d& o, const Eigen::Vector3d& u, const Eigen::Vector3d& v, const cv::Mat& tex) {
   TexturedQuad q;
   q.origin = o;
   q.u_axis = u;
   q.v_axis = v;
   q.label = kDistractorLabel;
-  q.texture = std::make_shared<TexturePyramid>(shadeSurface(tex, o, u, v, rig, gloss));
+  q.texture = std::make_shared<TexturePyramid>(tex, 1);
   q.texel_rect = cv::Rect2d(0, 0, tex.cols, tex.rows);
   return q;
 }
@@ -52,8 +51,8 @@ TexturedQuad panel(const Eigen::Vector3d& o, const Eigen::Vector3d& u, const Eig
 cv::Mat flatTexture(cv::Size size, cv::Vec3b colour) { return cv::Mat(size, CV_8UC3, cv::Scalar(colour[0], colour[1], colour[2])); }
 
 // Can, mug, bottle: an n-sided prism, its wrap a photo or a label with bands.
-Distractor makeCylinder(const Eigen::Vector2d& at, double radius, double height, const LightRig& rig,
-                        const PhotoLibrary* photos, Rng& rng) {
+Distractor makeCylinder(const Eigen::Vector2d& at, double radius, double height, const PhotoLibrary* photos,
+                        Rng& rng) {
   Distractor d;
   d.kind = "cylinder";
   const int n = 18;
@@ -71,7 +70,7 @@ Distractor makeCylinder(const Eigen::Vector2d& at, double radius, double height,
     drawPrintedText(wrap, randomWord(rng, rng.uniformInt(3, 7)), cv::Point(wrap_size.width / 8, wrap_size.height / 2),
                     std::max(3, wrap_size.height / 6), cv::Scalar(250, 250, 250), photos, size_t(rng.uniformInt(0, 999)));
   }
-  const double gloss = rng.uniform(0.0, 0.8);
+  d.gloss = rng.uniform(0.0, 0.8);
   const cv::Vec3b cap = randomColourVec(rng);
   const Eigen::Vector3d centre_top(at.x(), at.y(), height), centre_bottom(at.x(), at.y(), 0);
   for (int i = 0; i < n; ++i) {
@@ -79,10 +78,9 @@ Distractor makeCylinder(const Eigen::Vector2d& at, double radius, double height,
     const Eigen::Vector3d p0(at.x() + radius * std::cos(a0), at.y() + radius * std::sin(a0), height);
     const Eigen::Vector3d p1(at.x() + radius * std::cos(a1), at.y() + radius * std::sin(a1), height);
     const int c0 = wrap.cols * i / n, c1 = wrap.cols * (i + 1) / n;
-    d.faces.push_back(panel(p0, p1 - p0, Eigen::Vector3d(0, 0, -height), wrap(cv::Rect(c0, 0, std::max(1, c1 - c0), wrap.rows)).clone(),
-                            rig, gloss));
-    d.faces.push_back(triangle(centre_top, p0, p1, cap, rig, gloss));
-    d.faces.push_back(triangle(centre_bottom, Eigen::Vector3d(p1.x(), p1.y(), 0), Eigen::Vector3d(p0.x(), p0.y(), 0), cap, rig, gloss));
+    d.faces.push_back(panel(p0, p1 - p0, Eigen::Vector3d(0, 0, -height), wrap(cv::Rect(c0, 0, std::max(1, c1 - c0), wrap.rows)).clone()));
+    d.faces.push_back(triangle(centre_top, p0, p1, cap));
+    d.faces.push_back(triangle(centre_bottom, Eigen::Vector3d(p1.x(), p1.y(), 0), Eigen::Vector3d(p0.x(), p0.y(), 0), cap));
     d.points_world.push_back(p0);
     d.points_world.emplace_back(p0.x(), p0.y(), 0.0);
   }
@@ -91,7 +89,7 @@ Distractor makeCylinder(const Eigen::Vector2d& at, double radius, double height,
 
 // Ball, fruit or (with radial noise) an irregular lump: a subdivided icosahedron.
 Distractor makeBlob(const Eigen::Vector3d& centre, const Eigen::Vector3d& radii, double roughness, int subdivisions,
-                    const LightRig& rig, Rng& rng) {
+                    Rng& rng) {
   Distractor d;
   d.kind = roughness > 0 ? "irregular" : "sphere";
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
@@ -129,19 +127,19 @@ Distractor makeBlob(const Eigen::Vector3d& centre, const Eigen::Vector3d& radii,
   }
   const Eigen::Vector3d lift(centre.x(), centre.y(), centre.z() - min_z);  // resting on the plane
   const cv::Vec3b colour = randomColourVec(rng), colour2 = randomColourVec(rng);
-  const double gloss = rng.uniform(0.1, 1.0);
+  d.gloss = rng.uniform(0.1, 1.0);
   const bool two_tone = rng.chance(0.4);
   for (auto& p : world) p += lift;
   for (const auto& tri : f) {
     const bool second = two_tone && (v[tri[0]].z() + v[tri[1]].z() + v[tri[2]].z()) > 0;
-    d.faces.push_back(triangle(world[tri[0]], world[tri[1]], world[tri[2]], second ? colour2 : colour, rig, gloss));
+    d.faces.push_back(triangle(world[tri[0]], world[tri[1]], world[tri[2]], second ? colour2 : colour));
   }
   d.points_world = world;
   return d;
 }
 
 // Sheet of paper, magazine, book, keyboard, tablet: a flat box lying on the plane.
-Distractor makeSlab(const Eigen::Vector2d& at, double yaw, Rng& rng, const LightRig& rig, const PhotoLibrary* photos) {
+Distractor makeSlab(const Eigen::Vector2d& at, double yaw, Rng& rng, const PhotoLibrary* photos) {
   Distractor d;
   d.kind = "slab";
   const int kind = rng.uniformInt(0, 3);  // paper, book, keyboard, tablet
@@ -182,20 +180,29 @@ Distractor makeSlab(const Eigen::Vector2d& at, double yaw, Rng& rng, const Light
   const Eigen::Vector3d c(at.x(), at.y(), 0);
   const Eigen::Vector3d X = ex * size.x(), Y = ey * size.y(), Z = ez * size.z();
   const Eigen::Vector3d o = c - 0.5 * X - 0.5 * Y;  // bottom corner
-  const double gloss = rng.uniform(0.0, 0.6);
+  d.gloss = rng.uniform(0.0, 0.6);
   const cv::Vec3b side_colour = kind == 0 ? cv::Vec3b(230, 230, 230) : randomColourVec(rng);
   const cv::Mat side = flatTexture(cv::Size(8, 8), side_colour);
   // Top seen from above: u along X, v along -Y; sides outward.
-  d.faces.push_back(panel(o + Y + Z, X, -Y, top, rig, gloss));
-  d.faces.push_back(panel(o + Z, X, -Z, side, rig, gloss));          // -Y side
-  d.faces.push_back(panel(o + X + Y + Z, -X, -Z, side, rig, gloss));  // +Y side
-  d.faces.push_back(panel(o + X + Z, Y, -Z, side, rig, gloss));      // +X side
-  d.faces.push_back(panel(o + Y + Z, -Y, -Z, side, rig, gloss));     // -X side
+  d.faces.push_back(panel(o + Y + Z, X, -Y, top));
+  d.faces.push_back(panel(o + Z, X, -Z, side));          // -Y side
+  d.faces.push_back(panel(o + X + Y + Z, -X, -Z, side));  // +Y side
+  d.faces.push_back(panel(o + X + Z, Y, -Z, side));      // +X side
+  d.faces.push_back(panel(o + Y + Z, -Y, -Z, side));     // -X side
   for (int i = 0; i < 8; ++i) d.points_world.push_back(o + (i & 1 ? X : Eigen::Vector3d::Zero()) + (i & 2 ? Y : Eigen::Vector3d::Zero()) + (i & 4 ? Z : Eigen::Vector3d::Zero()));
   return d;
 }
 
 }  // namespace
+
+std::shared_ptr<ShadowCaster> shadowCasterOf(const Distractor& d, int id) {
+  auto c = std::make_shared<ShadowCaster>();
+  c->id = id;
+  c->faces = d.faces;
+  c->centre_world = d.centre_world;
+  c->radius_m = d.radius_m;
+  return c;
+}
 
 bool segmentHitsFace(const Eigen::Vector3d& p_camera, const TexturedQuad& f, const Eigen::Isometry3d& T_camera_world) {
   // Solve t p = O + a U + b V for (t, a, b) (Cramer's rule).
@@ -241,19 +248,34 @@ std::vector<Distractor> makeDistractors(int count, const Scene& scene, const Eig
     if (!placed) continue;
     taken.emplace_back(at, r);
     if (kind == 0) {
-      out.push_back(makeCylinder(at, r * rng.uniform(0.4, 0.8), rng.uniform(0.05, 0.35), rig, lib, rng));
+      out.push_back(makeCylinder(at, r * rng.uniform(0.4, 0.8), rng.uniform(0.05, 0.35), lib, rng));
     } else if (kind == 1) {
       // 80 facets look round enough below about 6 cm; bigger balls get 320.
-      out.push_back(makeBlob(Eigen::Vector3d(at.x(), at.y(), 0), Eigen::Vector3d::Constant(r * 0.8), 0.0, r > 0.075 ? 2 : 1, rig, rng));
+      out.push_back(makeBlob(Eigen::Vector3d(at.x(), at.y(), 0), Eigen::Vector3d::Constant(r * 0.8), 0.0, r > 0.075 ? 2 : 1, rng));
     } else if (kind == 2) {
-      out.push_back(makeSlab(at, rng.uniform(0, 2 * kPi), rng, rig, lib));
+      out.push_back(makeSlab(at, rng.uniform(0, 2 * kPi), rng, lib));
     } else {
       const Eigen::Vector3d radii(r * rng.uniform(0.5, 1.0), r * rng.uniform(0.5, 1.0), r * rng.uniform(0.3, 1.2));
-      out.push_back(makeBlob(Eigen::Vector3d(at.x(), at.y(), 0), radii, rng.uniform(0.15, 0.35), 1, rig, rng));
+      out.push_back(makeBlob(Eigen::Vector3d(at.x(), at.y(), 0), radii, rng.uniform(0.15, 0.35), 1, rng));
     }
     Distractor& d = out.back();
     for (const Eigen::Vector3d& p : d.points_world) d.centre_world += p / double(d.points_world.size());
     for (const Eigen::Vector3d& p : d.points_world) d.radius_m = std::max(d.radius_m, (p - d.centre_world).norm() + 1e-6);
+  }
+  // Light them now that all exist: the boxes (in rig) and the other distractors cast shadows.
+  LightRig lit = rig;
+  for (size_t j = 0; j < out.size(); ++j) lit.casters.push_back(shadowCasterOf(out[j], kFirstDistractorCasterId + int(j)));
+  for (size_t j = 0; j < out.size(); ++j) {
+    lit.receiver_id = kFirstDistractorCasterId + int(j);
+    for (TexturedQuad& q : out[j].faces) {
+      const Eigen::Vector3d n = q.v_axis.cross(q.u_axis);
+      if (q.texture) {
+        q.texture = std::make_shared<TexturePyramid>(shadeSurface(q.texture->levels[0], q.origin, q.u_axis, q.v_axis, lit, out[j].gloss));
+      } else {
+        const Eigen::Vector3d centre = q.origin + (q.triangle ? 1.0 / 3.0 : 0.5) * (q.u_axis + q.v_axis);
+        q.flat_bgr = shadeColour(q.flat_bgr, centre, n, lit, out[j].gloss);
+      }
+    }
   }
   return out;
 }

@@ -168,15 +168,8 @@ void finishSceneRandomised(const SceneOptions& options, const DomainRandomisatio
   // 2. Distractors around the boxes; then they block the light too.
   scene->distractors = makeDistractors(rng.uniformInt(dr.min_distractors, std::max(dr.min_distractors, dr.max_distractors)),
                                        *scene, viewpoint, shadowed, photos, rng);
-  for (size_t j = 0; j < scene->distractors.size(); ++j) {
-    const Distractor& d = scene->distractors[j];
-    auto c = std::make_shared<ShadowCaster>();
-    c->id = 1000 + int(j);
-    c->faces = d.faces;
-    c->centre_world = d.centre_world;
-    c->radius_m = d.radius_m;
-    shadowed.casters.push_back(c);
-  }
+  for (size_t j = 0; j < scene->distractors.size(); ++j)
+    shadowed.casters.push_back(shadowCasterOf(scene->distractors[j], kFirstDistractorCasterId + int(j)));
   // 3. Packaging on the boxes, lit per texel (highlights on glossy print, shadows of the others).
   for (size_t i = 0; i < scene->objects.size(); ++i) {
     SceneObject& o = scene->objects[i];

@@ -4,6 +4,7 @@
 // some viewpoints. They carry kDistractorLabel and are not annotated.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -18,10 +19,15 @@ namespace centerpose_track {
 namespace render {
 
 // count distractors on the plane z = 0 around the objects (not overlapping them),
-// shaded by rig; now and then one stands between the objects and viewpoint_world
+// lit by rig (whose casters are the boxes) and shadowing one another; now and then one stands between the objects and viewpoint_world
 // (the camera's first position), in the foreground. photos may be null.
 std::vector<Distractor> makeDistractors(int count, const Scene& scene, const Eigen::Vector3d& viewpoint_world,
                                         const LightRig& rig, const PhotoLibrary* photos, Rng& rng);
+
+// Caster ids of distractors (shadows): this plus the distractor's index; boxes
+// use their object index.
+constexpr int kFirstDistractorCasterId = 1000;
+std::shared_ptr<ShadowCaster> shadowCasterOf(const Distractor& distractor, int id);
 
 // True if the segment from the camera centre to p_camera (before p) crosses the
 // face (world frame; a triangle if face.triangle).

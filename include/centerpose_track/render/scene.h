@@ -45,6 +45,7 @@ struct Distractor {
   // Bounding sphere (radius 0: none, every face is tested).
   Eigen::Vector3d centre_world = Eigen::Vector3d::Zero();
   double radius_m = 0.0;
+  double gloss = 0.0;  // strength of its (baked) highlights
 };
 
 struct Light {
