@@ -32,6 +32,21 @@ CameraIntrinsics supersampled(const CameraIntrinsics& c, int s) {
   out.cy = (c.cy + 0.5) * s - 0.5;
   return out;
 }
+
+// True if a sphere (camera frame) lies wholly outside the view: behind the
+// camera or beyond one of the four planes through the image borders. Saves the
+// per-face setup of distractors out of sight (they would draw nothing).
+bool outsideView(const CameraIntrinsics& c, const Eigen::Vector3d& centre, double radius) {
+  if (centre.z() < -radius) return true;
+  const double left = -(c.cx + 0.5) / c.fx, right = (c.width - 0.5 - c.cx) / c.fx;
+  const double top = -(c.cy + 0.5) / c.fy, bottom = (c.height - 0.5 - c.cy) / c.fy;
+  auto beyond = [&](double slope, double coordinate, double sign) {
+    // Signed distance from the plane coordinate = slope * z (positive inside).
+    return sign * (coordinate - slope * centre.z()) / std::sqrt(1.0 + slope * slope) < -radius;
+  };
+  return beyond(left, centre.x(), 1.0) || beyond(right, centre.x(), -1.0) || beyond(top, centre.y(), 1.0) ||
+         beyond(bottom, centre.y(), -1.0);
+}
 }  // namespace
 
 CameraIntrinsics SequenceRenderer::intrinsicsFor(const RenderOptions& o) {
@@ -57,7 +72,8 @@ SequenceRenderer::SequenceRenderer(const RenderOptions& options, uint64_t seed) 
   // Texture resolution follows the rendered resolution (640 px wide = 1).
   scene_options.texel_scale = std::clamp(options_.width * options_.supersample / 640.0, 0.25, 1.5);
   // 1. Objects, 2. camera path around them, 3. room around the path, light, textures.
-  scene_ = sampleObjects(scene_options, rng);
+  const bool randomised = options_.domain.enabled;
+  scene_ = randomised ? sampleObjectsRandomised(scene_options, options_.domain, rng) : sampleObjects(scene_options, rng);
   TrajectoryOptions path;
   // Framed for a 4:3 view of the same horizontal field of view, whatever the
   // aspect: one seed is one scene at any size (a 16:9 frame sees a band of the
@@ -65,8 +81,20 @@ SequenceRenderer::SequenceRenderer(const RenderOptions& options, uint64_t seed) 
   path.vertical_fov_rad = 2.0 * std::atan(0.5 * (0.75 * camera.width) / camera.fy);
   path.jitter_scale = options_.jitter_scale;
   path.static_camera = options_.static_camera;
-  trajectory_ = CameraTrajectory(scene_.centre_world, scene_.radius_m, path, rng);
-  finishScene(scene_options, trajectory_.maxHorizontalDistance(), rng, &scene_);
+  if (randomised) {
+    Eigen::Vector3d target;
+    double radius = 0;
+    sampleFraming(scene_, options_.domain, rng, &target, &radius, &path);
+    trajectory_ = CameraTrajectory(target, radius, path, rng);
+    // The room is centred on the objects and must hold the camera's circle.
+    const double reach = trajectory_.maxHorizontalDistance() + (target - scene_.centre_world).head<2>().norm();
+    finishSceneRandomised(scene_options, options_.domain, reach, trajectory_.T_world_camera(0).translation(), rng,
+                          &scene_);
+    grey_ = rng.chance(options_.domain.grey_probability) && !options_.debug_flat;
+  } else {
+    trajectory_ = CameraTrajectory(scene_.centre_world, scene_.radius_m, path, rng);
+    finishScene(scene_options, trajectory_.maxHorizontalDistance(), rng, &scene_);
+  }
   // 4. Camera: exposure time, auto-exposure drift, vignetting, noise levels.
   exposure_s_ = rng.uniform(1.0 / 120.0, 1.0 / 30.0);
   exposure_bias_ = rng.uniform(-0.15, 0.15);
@@ -115,6 +143,11 @@ RenderedFrame SequenceRenderer::render(int index) const {
     const Eigen::Isometry3d T_camera_object = T_camera_world * o.T_world_object;
     for (const TexturedQuad& q : o.faces) raster.drawQuad(q, T_camera_object, options_.debug_flat);
   }
+  const CameraIntrinsics raster_camera = supersampled(camera, s);
+  for (const Distractor& d : scene_.distractors) {
+    if (d.radius_m > 0 && outsideView(raster_camera, T_camera_world * d.centre_world, d.radius_m)) continue;
+    for (const TexturedQuad& q : d.faces) raster.drawQuad(q, T_camera_world, options_.debug_flat);
+  }
   for (const TexturedQuad& q : scene_.room) raster.drawQuad(q, T_camera_world, options_.debug_flat);
 
   RenderedFrame frame;
@@ -157,6 +190,12 @@ RenderedFrame SequenceRenderer::render(int index) const {
       applyExposureAndNoise(frame.image_bgr, gain, vignette_, noisy ? read_sigma_ : 0.0, noisy ? shot_sigma_ : 0.0,
                             noise_seed);
     }
+  }
+
+  if (grey_) {  // a mono sensor: one channel, written as B = G = R
+    cv::Mat grey;
+    cv::cvtColor(frame.image_bgr, grey, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(grey, frame.image_bgr, cv::COLOR_GRAY2BGR);
   }
 
   // 3. Ground truth.
