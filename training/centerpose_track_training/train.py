@@ -25,6 +25,9 @@ REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("--data", default=os.path.join(REPO, "data", "train"), help="folder of sequence folders")
+    p.add_argument("--extra-data", nargs="*", default=[],
+                   help="more folders of sequence folders mixed into the training set (not rendered here: e.g. "
+                        "today's renders beside domain-randomised ones)")
     p.add_argument("--out", default=None, help="run folder (default: training/runs/<name>)")
     p.add_argument("--name", default="centerpose_track_box_tiny256", help="run and model name")
     p.add_argument("--category", default="box")
@@ -78,6 +81,9 @@ def parse_args(argv=None):
     p.add_argument("--render-objects", type=int, default=2)
     p.add_argument("--render-seed", type=int, default=1000, help="sequence i uses seed S + i")
     p.add_argument("--render-jpeg-quality", type=int, default=92, help="0: PNG images (~5x the disk)")
+    p.add_argument("--render-photos", default="",
+                   help="render the data domain-randomised with these photos (render_sequences --photos DIR; "
+                        "scripts/photo_assets.sh writes data/photos)")
     p.add_argument("--render-processes", type=int, default=2, help="renderer processes in parallel")
     a = p.parse_args(argv)
     a.loss_weights = parse_term_values(p, "--loss-weight", a.loss_weight, L.DEFAULT_WEIGHTS)
@@ -132,6 +138,8 @@ def ensure_data(a):
                "--seed", str(a.render_seed + starts[i]), "--objects", str(a.render_objects), "--quiet"]
         if a.render_jpeg_quality > 0:
             cmd += ["--jpeg", "--jpeg-quality", str(a.render_jpeg_quality)]
+        if a.render_photos:
+            cmd += ["--photos", a.render_photos]
         print("rendering training data: " + " ".join(cmd), flush=True)
         jobs.append(subprocess.Popen(cmd))
     if any(j.wait() != 0 for j in jobs):
@@ -249,7 +257,10 @@ def train(a):
     ckpt_path = os.path.join(out, "last.pt")
     ensure_data(a)
     input_px = (a.input_size, a.input_height or a.input_size)  # width, height
-    dataset = SequenceDataset(a.data, input_px, augment=not a.no_augment, seed=a.seed,
+    for extra in a.extra_data:
+        if not list_sequences(extra):
+            raise FileNotFoundError(f"--extra-data {extra}: no sequence folders (annotation.json) there")
+    dataset = SequenceDataset([a.data] + list(a.extra_data), input_px, augment=not a.no_augment, seed=a.seed,
                               empty_prior_prob=a.empty_prior_prob,
                               prior=PriorNoiseParams(object_shift_sigma_box=a.prior_shift,
                                                      object_scale_sigma=a.prior_scale,

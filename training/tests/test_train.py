@@ -86,6 +86,24 @@ synthetic.write_dataset(a.output, int(a.sequences), int(a.frames), int(a.width),
                 f"--output {data}.partial/part0 --sequences 1 {common} --seed 9 --objects 2 --quiet --jpeg --jpeg-quality 92",
                 f"--output {data}.partial/part1 --sequences 2 {common} --seed 10 --objects 2 --quiet --jpeg --jpeg-quality 92"])
 
+    def test_photos_reach_the_renderer_and_extra_data_is_mixed_in(self):
+        a = TR.parse_args(["--render-photos", "data/photos", "--extra-data", "x", "y"])
+        self.assertEqual(a.render_photos, "data/photos")
+        self.assertEqual(a.extra_data, ["x", "y"])
+        with tempfile.TemporaryDirectory() as d:
+            fake = os.path.join(d, "render_sequences")
+            log = os.path.join(d, "argv.txt")
+            with open(fake, "w") as f:  # records its flags, renders nothing
+                f.write(f"#!{sys.executable}\nimport sys\nopen({log!r}, 'a').write(' '.join(sys.argv[1:]))\n")
+            os.chmod(fake, 0o755)
+            a = TR.parse_args(["--data", os.path.join(d, "data"), "--renderer", fake, "--render-sequences", "1",
+                               "--render-processes", "1", "--render-photos", "data/photos"])
+            os.makedirs(os.path.join(d, "data.partial", "part0"))
+            TR.ensure_data(a)
+            with open(log) as f:
+                self.assertTrue(f.read().endswith("--photos data/photos"))
+
+
 if __name__ == "__main__":
     unittest.main()
 
