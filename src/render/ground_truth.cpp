@@ -6,10 +6,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include <opencv2/imgproc.hpp>
 
 #include "centerpose_track/render/distractors.h"
+#include "centerpose_track/render/known_pose_annotation.h"
 
 namespace centerpose_track {
 namespace render {
@@ -59,32 +61,19 @@ std::vector<FrameObject> annotateFrame(const Scene& scene, const CameraIntrinsic
     }
   }
   const double px_per_label = 1.0 / (supersample * supersample);
-  const double max_x = camera.width - 1.0, max_y = camera.height - 1.0;
 
   std::vector<FrameObject> out;
   for (size_t i = 0; i < scene.objects.size(); ++i) {
     const SceneObject& obj = scene.objects[i];
-    FrameObject fo;
-    fo.id = obj.id;
-    fo.T_camera_object = T_camera_world * obj.T_world_object;
-    if (!projectCuboid(camera, fo.T_camera_object, obj.dimensions_m, &fo.keypoints_px)) continue;
-    double x0 = 1e18, y0 = 1e18, x1 = -1e18, y1 = -1e18;
-    for (int k = 1; k < kNumKeypoints; ++k) {
-      x0 = std::min(x0, fo.keypoints_px[k].x());
-      x1 = std::max(x1, fo.keypoints_px[k].x());
-      y0 = std::min(y0, fo.keypoints_px[k].y());
-      y1 = std::max(y1, fo.keypoints_px[k].y());
-    }
-    if (x1 < 0 || y1 < 0 || x0 > max_x || y0 > max_y) continue;  // outside the image
-    fo.box_px = Eigen::Vector4d(std::clamp(x0, 0.0, max_x), std::clamp(y0, 0.0, max_y), std::clamp(x1, 0.0, max_x),
-                                std::clamp(y1, 0.0, max_y));
-    // Keypoints: inside the image, on a face towards the camera (corners), and
-    // not behind another object.
+    // Keypoints, 2D box and self-occlusion as for any known pose; then what
+    // only the scene knows: other objects and distractors in the way.
+    std::optional<FrameObject> known =
+        annotateKnownPose(obj.id, camera, T_camera_world * obj.T_world_object, obj.dimensions_m);
+    if (!known) continue;  // behind the camera or outside the image
+    FrameObject& fo = *known;
     const Keypoints3d kp_object = cuboidKeypoints(obj.dimensions_m);
     for (int k = 0; k < kNumKeypoints; ++k) {
-      const Eigen::Vector2d& p = fo.keypoints_px[k];
-      bool visible = p.x() >= 0 && p.y() >= 0 && p.x() <= max_x && p.y() <= max_y;
-      if (visible && k > 0) visible = cornerFacesCamera(k, fo.T_camera_object, obj.dimensions_m);
+      bool visible = fo.keypoint_visible[k];
       const Eigen::Vector3d p_camera = fo.T_camera_object * kp_object[k];
       for (size_t j = 0; j < scene.objects.size() && visible; ++j) {
         if (j == i) continue;
