@@ -21,6 +21,7 @@
 #include "centerpose_track/render/photo_library.h"
 #include "centerpose_track/render/rasterizer.h"
 #include "centerpose_track/render/scene_renderer.h"
+#include "render_testing.h"
 
 using namespace centerpose_track;
 using namespace centerpose_track::render;
@@ -148,7 +149,8 @@ TEST(DomainRandomisationTest, SameSeedGivesIdenticalBytes) {
 // distractors: every unoccluded face centre shows its face's colour, every
 // visible corner touches its object's pixels.
 TEST(DomainRandomisationTest, GroundTruthMatchesThePixelsOfLyingBoxes) {
-  int faces_checked = 0, corners_checked = 0, corners_missed = 0, lying = 0;
+  PixelAgreement agreement;
+  int lying = 0;
   for (uint64_t seed = 40; seed < 46; ++seed) {
     RenderOptions o = randomisedOptions(3);
     o.width = 320;
@@ -170,47 +172,23 @@ TEST(DomainRandomisationTest, GroundTruthMatchesThePixelsOfLyingBoxes) {
         double min_z = 1e9;
         for (const Eigen::Vector3d& k : cuboidKeypoints(obj.dimensions_m)) min_z = std::min(min_z, (obj.T_world_object * k).z());
         EXPECT_NEAR(min_z, 0.0, 1e-9);
-        for (int f = 0; f < 6; ++f) {
-          const TexturedQuad& q = obj.faces[f];
-          const Eigen::Vector3d centre = fo.T_camera_object * (q.origin + 0.5 * q.u_axis + 0.5 * q.v_axis);
-          if ((fo.T_camera_object.linear() * q.v_axis.cross(q.u_axis)).dot(centre) >= 0) continue;
-          bool occluded = false;
+        const auto occluded = [&](const Eigen::Vector3d& centre) {
           for (size_t j = 0; j < scene.objects.size(); ++j)
-            if (int(j) != i)
-              occluded |= segmentHitsCuboid(centre, T_camera_world * scene.objects[j].T_world_object, scene.objects[j].dimensions_m);
+            if (int(j) != i && segmentHitsCuboid(centre, T_camera_world * scene.objects[j].T_world_object,
+                                                 scene.objects[j].dimensions_m))
+              return true;
           for (const Distractor& d : scene.distractors)
-            for (const TexturedQuad& df : d.faces) occluded |= segmentHitsFace(centre, df, T_camera_world);
-          Eigen::Vector2d px;
-          if (occluded || !cam.project(centre, &px)) continue;
-          std::vector<cv::Point2f> outline;
-          for (const Eigen::Vector3d& p : {q.origin, Eigen::Vector3d(q.origin + q.u_axis), Eigen::Vector3d(q.origin + q.u_axis + q.v_axis),
-                                           Eigen::Vector3d(q.origin + q.v_axis)}) {
-            Eigen::Vector2d c;
-            cam.project(fo.T_camera_object * p, &c);
-            outline.emplace_back(float(c.x()), float(c.y()));
-          }
-          if (cv::contourArea(outline) < 60 || px.x() < 2 || px.y() < 2 || px.x() > cam.width - 3 || px.y() > cam.height - 3 ||
-              cv::pointPolygonTest(outline, cv::Point2f(float(px.x()), float(px.y())), true) < 1.5)
-            continue;
-          const cv::Point at(int(std::lround(px.x())), int(std::lround(px.y())));
-          EXPECT_EQ(frame.image_bgr.at<cv::Vec3b>(at), debugFaceColour(i, f)) << "seed " << seed << " frame " << index << " face " << f;
-          ++faces_checked;
-        }
-        for (int k = 1; k < kNumKeypoints; ++k) {
-          if (!fo.keypoint_visible[k]) continue;
-          const Eigen::Vector2d& p = fo.keypoints_px[k];
-          bool touches = false;
-          for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx) {
-              const int x = int(std::lround(p.x())) + dx, y = int(std::lround(p.y())) + dy;
-              if (x >= 0 && y >= 0 && x < cam.width && y < cam.height) touches |= labelObjectIndex(frame.labels.at<uint16_t>(y, x)) == i;
-            }
-          corners_missed += !touches;
-          ++corners_checked;
-        }
+            for (const TexturedQuad& df : d.faces)
+              if (segmentHitsFace(centre, df, T_camera_world)) return true;
+          return false;
+        };
+        checkObjectAgainstPixels(frame, fo, obj, cam, occluded,
+                                 "seed " + std::to_string(seed) + " frame " + std::to_string(index), &agreement);
       }
     }
   }
+  const int faces_checked = agreement.faces_checked, corners_checked = agreement.corners_checked,
+            corners_missed = agreement.corners_missed;
   EXPECT_GT(lying, 8);
   EXPECT_GT(faces_checked, 20);
   EXPECT_GT(corners_checked, 40);

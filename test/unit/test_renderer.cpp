@@ -15,6 +15,7 @@
 #include "centerpose_track/render/ground_truth.h"
 #include "centerpose_track/render/rasterizer.h"
 #include "centerpose_track/render/scene_renderer.h"
+#include "render_testing.h"
 
 using namespace centerpose_track;
 using namespace centerpose_track::render;
@@ -140,57 +141,26 @@ TEST(RendererTest, KeypointsAndFacesLandOnTheRenderedObject) {
   const SequenceRenderer renderer(flatOptions(3), 11);
   const Scene& scene = renderer.scene();
   const CameraIntrinsics& cam = renderer.header().camera;
-  int faces_checked = 0, corners_checked = 0, corners_missed = 0;
+  PixelAgreement agreement;
   for (int index = 0; index < 30; index += 2) {
     const RenderedFrame frame = renderer.render(index);
     const Eigen::Isometry3d T_camera_world = frame.annotation.T_world_camera.inverse();
     for (const FrameObject& fo : frame.annotation.objects) {
-      const int i = fo.id;  // ids are the object indices
-      const SceneObject& obj = scene.objects[i];
-      for (int f = 0; f < 6; ++f) {
-        const TexturedQuad& q = obj.faces[f];
-        const Eigen::Vector3d centre = fo.T_camera_object * (q.origin + 0.5 * q.u_axis + 0.5 * q.v_axis);
-        const Eigen::Vector3d normal = fo.T_camera_object.linear() * q.v_axis.cross(q.u_axis);
-        if (normal.dot(centre) >= 0) continue;  // turned away
-        bool occluded = false;
+      const auto occluded = [&](const Eigen::Vector3d& centre) {
         for (size_t j = 0; j < scene.objects.size(); ++j)
-          if (int(j) != i)
-            occluded |= segmentHitsCuboid(centre, T_camera_world * scene.objects[j].T_world_object,
-                                          scene.objects[j].dimensions_m);
-        Eigen::Vector2d px;
-        ASSERT_TRUE(cam.project(centre, &px));
-        // Only faces of a decent projected size, well inside the image.
-        std::vector<cv::Point2f> outline;
-        for (const Eigen::Vector3d& p : {q.origin, Eigen::Vector3d(q.origin + q.u_axis),
-                                         Eigen::Vector3d(q.origin + q.u_axis + q.v_axis), Eigen::Vector3d(q.origin + q.v_axis)}) {
-          Eigen::Vector2d c;
-          cam.project(fo.T_camera_object * p, &c);
-          outline.emplace_back(float(c.x()), float(c.y()));
-        }
-        if (occluded || cv::contourArea(outline) < 60 || px.x() < 2 || px.y() < 2 || px.x() > cam.width - 3 ||
-            px.y() > cam.height - 3 || cv::pointPolygonTest(outline, cv::Point2f(float(px.x()), float(px.y())), true) < 1.5)
-          continue;
-        const cv::Point at(int(std::lround(px.x())), int(std::lround(px.y())));
-        EXPECT_EQ(frame.image_bgr.at<cv::Vec3b>(at), debugFaceColour(i, f)) << "frame " << index << " object " << i << " face " << f;
-        ++faces_checked;
-      }
-      for (int k = 1; k < kNumKeypoints; ++k) {
-        if (!fo.keypoint_visible[k]) continue;
-        const Eigen::Vector2d& p = fo.keypoints_px[k];
-        bool touches = false;
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int x = int(std::lround(p.x())) + dx, y = int(std::lround(p.y())) + dy;
-            if (x < 0 || y < 0 || x >= cam.width || y >= cam.height) continue;
-            touches |= labelObjectIndex(frame.labels.at<uint16_t>(y, x)) == i;
-          }
-        // A corner exactly on another object's silhouette may have no pixel of
-        // its own next to it: allow a few such sub-pixel cases.
-        if (!touches) ++corners_missed;
-        ++corners_checked;
-      }
+          if (int(j) != fo.id &&
+              segmentHitsCuboid(centre, T_camera_world * scene.objects[j].T_world_object, scene.objects[j].dimensions_m))
+            return true;
+        return false;
+      };
+      // A corner exactly on another object's silhouette may have no pixel of
+      // its own next to it: a few such sub-pixel cases are allowed below.
+      checkObjectAgainstPixels(frame, fo, scene.objects[fo.id], cam, occluded, "frame " + std::to_string(index),
+                               &agreement);
     }
   }
+  const int faces_checked = agreement.faces_checked, corners_checked = agreement.corners_checked,
+            corners_missed = agreement.corners_missed;
   EXPECT_GT(faces_checked, 30);
   EXPECT_GT(corners_checked, 60);
   EXPECT_LE(corners_missed, corners_checked / 30) << corners_missed << " of " << corners_checked;
