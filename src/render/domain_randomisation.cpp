@@ -114,15 +114,7 @@ Scene sampleObjectsRandomised(const SceneOptions& options, const DomainRandomisa
     max_h = std::max(max_h, height);
     scene.objects.push_back(o);
   }
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  for (const SceneObject& o : scene.objects) centre += o.T_world_object.translation();
-  if (!scene.objects.empty()) centre /= double(scene.objects.size());
-  centre.z() = 0.5 * max_h;
-  double radius = 0.03;
-  for (const SceneObject& o : scene.objects)
-    radius = std::max(radius, (o.T_world_object.translation() - centre).norm() + 0.5 * o.dimensions_m.norm());
-  scene.centre_world = centre;
-  scene.radius_m = radius;
+  setBoundingSphere(max_h, 0.03, &scene);
   return scene;
 }
 

@@ -201,21 +201,22 @@ Scene sampleObjects(const SceneOptions& options, Rng& rng) {
     o.T_world_object = standingPose(p.x(), p.y(), rng.uniform(0, 2 * kPi), o.dimensions_m.y());
     scene.objects.push_back(o);
   }
-  // Bounding sphere of the group.
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   double max_h = 0.0;
-  for (const SceneObject& o : scene.objects) {
-    centre += o.T_world_object.translation();
-    max_h = std::max(max_h, o.dimensions_m.y());
-  }
-  if (!scene.objects.empty()) centre /= double(scene.objects.size());
-  centre.z() = 0.5 * max_h;
-  double radius = 0.05;
-  for (const SceneObject& o : scene.objects)
-    radius = std::max(radius, (o.T_world_object.translation() - centre).norm() + 0.5 * o.dimensions_m.norm());
-  scene.centre_world = centre;
-  scene.radius_m = radius;
+  for (const SceneObject& o : scene.objects) max_h = std::max(max_h, o.dimensions_m.y());
+  setBoundingSphere(max_h, 0.05, &scene);
   return scene;
+}
+
+void setBoundingSphere(double height_m, double min_radius_m, Scene* scene) {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const SceneObject& o : scene->objects) centre += o.T_world_object.translation();
+  if (!scene->objects.empty()) centre /= double(scene->objects.size());
+  centre.z() = 0.5 * height_m;
+  double radius = min_radius_m;
+  for (const SceneObject& o : scene->objects)
+    radius = std::max(radius, (o.T_world_object.translation() - centre).norm() + 0.5 * o.dimensions_m.norm());
+  scene->centre_world = centre;
+  scene->radius_m = radius;
 }
 
 void finishScene(const SceneOptions& options, double min_half_extent_m, Rng& rng, Scene* scene) {

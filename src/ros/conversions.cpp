@@ -61,12 +61,6 @@ std::string checkDistortion(const sensor_msgs::CameraInfo& info) {
   return problem.empty() ? problem : "CameraInfo: " + problem;
 }
 
-Eigen::Matrix<double, 6, 6> scaleCovariance(const Eigen::Matrix<double, 6, 6>& covariance, double scale) {
-  Eigen::Matrix<double, 6, 1> s;
-  s << scale, scale, scale, 1.0, 1.0, 1.0;
-  return s.asDiagonal() * covariance * s.asDiagonal();
-}
-
 geometry_msgs::Pose toPoseMsg(const Eigen::Isometry3d& T) { return tf2::toMsg(T); }
 
 Eigen::Isometry3d fromPoseMsg(const geometry_msgs::Pose& pose) {

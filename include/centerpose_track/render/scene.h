@@ -88,6 +88,11 @@ Scene sampleObjects(const SceneOptions& options, Rng& rng);
 // Step 2: the light, the object textures (shaded), then the room around the
 // objects with half-size at least min_half_extent_m (so the camera stays inside)
 // and the objects' shadows baked into the floor.
+// The group's bounding sphere (Scene::centre_world, radius_m): centred over
+// the objects' mean position at half the tallest height_m, at least
+// min_radius_m, enclosing every object's circumscribed sphere.
+void setBoundingSphere(double height_m, double min_radius_m, Scene* scene);
+
 void finishScene(const SceneOptions& options, double min_half_extent_m, Rng& rng, Scene* scene);
 
 // The six faces of a box of dimensions (object frame), in the order of

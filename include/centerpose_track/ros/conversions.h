@@ -36,10 +36,6 @@ std::string checkInput(const sensor_msgs::Image& image, const sensor_msgs::Camer
 // plumb_bob, rational_polynomial or no model name is no distortion.
 std::string checkDistortion(const sensor_msgs::CameraInfo& info);
 
-// T_camera_object translation and covariance translation block times scale_m
-// (translation block scale^2, cross blocks scale): height units -> metres.
-Eigen::Matrix<double, 6, 6> scaleCovariance(const Eigen::Matrix<double, 6, 6>& covariance, double scale);
-
 // One track as a message. scale.scale_m > 0 makes the pose, its covariance
 // (metricCovariance: the scale's std included) and metric_dimensions metric
 // (is_metric true, scale_source from scale.source); 0 leaves them in units of
