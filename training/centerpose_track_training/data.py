@@ -68,6 +68,18 @@ def normalise(image_bgr_u8):
     return out
 
 
+def crop_band(obj, y0, band_h):
+    """An object of a frame cut to rows [y0, y0 + band_h): keypoints shifted, and
+    its visible fraction scaled by the share of its corner box left in the band
+    (one beyond the band would otherwise be a target in the letterbox bar)."""
+    kp = obj["keypoints_px"].copy()
+    kp[:, 1] -= y0
+    obj["keypoints_px"] = kp
+    lo, hi = kp[1:9, 1].min(), kp[1:9, 1].max()
+    inside = max(0.0, min(hi, band_h) - max(lo, 0.0)) / max(hi - lo, 1e-9)
+    obj["visible_fraction"] *= inside
+
+
 def warp(image, affine, input_size):
     return cv2.warpAffine(image, affine, input_width_height(input_size), flags=cv2.INTER_LINEAR,
                           borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0))
@@ -108,7 +120,8 @@ class SequenceDataset(Dataset):
     """Samples (image, pre_img, pre_hm, pre_hm_hp, targets) from sequence folders."""
 
     def __init__(self, roots, input_size=256, augment=True, max_frame_gap=3, prior=PriorNoiseParams(),
-                 scale_range=0.15, shift_frac=0.1, flip_prob=0.5, colour=0.2, empty_prior_prob=0.35, seed=0):
+                 scale_range=0.15, shift_frac=0.1, flip_prob=0.5, colour=0.2, empty_prior_prob=0.35, seed=0,
+                 wide_prob=0.0):
         roots = [roots] if isinstance(roots, str) else list(roots)
         self.sequences = [load_sequence(f) for r in roots for f in list_sequences(r)]
         if not self.sequences:
@@ -117,6 +130,7 @@ class SequenceDataset(Dataset):
         self.input_size, self.augment, self.max_frame_gap, self.prior = input_size, augment, max_frame_gap, prior
         self.scale_range, self.shift_frac, self.flip_prob, self.colour = scale_range, shift_frac, flip_prob, colour
         self.empty_prior_prob = empty_prior_prob
+        self.wide_prob = wide_prob
         self.seed = seed
         self.epoch = 0
         self.categories = sorted({s.get("category", "") for s in self.sequences})
@@ -141,6 +155,17 @@ class SequenceDataset(Dataset):
         image, pre = self._image(seq, t), self._image(seq, k)
         h, w = image.shape[:2]
         s = self.input_size
+        objs, prev_objs = frame_objects(seq, t, self.categories), frame_objects(seq, k, self.categories)
+        # 1b. A wide camera from a 4:3 frame: a band of rows (aspect 1.5-1.9), so
+        # that training sees a 16:9 frame's letterbox bars above and below.
+        if self.augment and self.wide_prob > 0 and rng.random() < self.wide_prob:
+            band_h = int(round(w / rng.uniform(1.5, 1.9)))
+            if band_h < h:
+                y0 = int(rng.integers(0, h - band_h + 1))
+                image, pre = image[y0:y0 + band_h], pre[y0:y0 + band_h]
+                h = band_h
+                for o in objs + prev_objs:
+                    crop_band(o, y0, band_h)
         # 2. One affine for both frames and all keypoints: letterbox, then augmentation.
         affine = letterbox_affine(w, h, s)
         flip = False
@@ -149,7 +174,6 @@ class SequenceDataset(Dataset):
             a = augmentation_affine(rng, s, self.scale_range, self.shift_frac, flip)
             affine = (a @ np.vstack([affine, [0, 0, 1]]))[:2]
             image, pre = colour_jitter(rng, [image, pre], self.colour)
-        objs, prev_objs = frame_objects(seq, t, self.categories), frame_objects(seq, k, self.categories)
         if flip:
             # A mirror image of the scene is the scene with x -> -x; the object
             # frame R' = M R M (M = diag(-1, 1, 1)) is again a rotation, and its

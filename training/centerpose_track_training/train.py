@@ -59,6 +59,9 @@ def parse_args(argv=None):
     p.add_argument("--checkpoint-every", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-augment", action="store_true")
+    p.add_argument("--wide-prob", type=float, default=0.0,
+                   help="share of samples cut to a wide band (aspect 1.5-1.9) of their 4:3 frame, so that a "
+                        "16:9 camera's letterbox is seen in training (default 0: off)")
     p.add_argument("--empty-prior-prob", type=float, default=0.35,
                    help="fraction of samples whose prior heatmaps are all zero (frame-by-frame mode)")
     p.add_argument("--prior-shift", type=float, default=0.1,
@@ -261,7 +264,7 @@ def train(a):
         if not list_sequences(extra):
             raise FileNotFoundError(f"--extra-data {extra}: no sequence folders (annotation.json) there")
     dataset = SequenceDataset([a.data] + list(a.extra_data), input_px, augment=not a.no_augment, seed=a.seed,
-                              empty_prior_prob=a.empty_prior_prob,
+                              empty_prior_prob=a.empty_prior_prob, wide_prob=a.wide_prob,
                               prior=PriorNoiseParams(object_shift_sigma_box=a.prior_shift,
                                                      object_scale_sigma=a.prior_scale,
                                                      object_flip_prob=a.prior_flip))

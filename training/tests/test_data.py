@@ -116,6 +116,46 @@ class SequenceDatasetTest(unittest.TestCase):
         d0 = qa[4:].mean(axis=0) - qa[:4].mean(axis=0)
         self.assertAlmostEqual(d[0], d0[0], places=3)
 
+    def test_wide_band_is_a_letterboxed_crop_with_its_corners(self):
+        # Every sample cut to a band of rows: the image is the band's letterbox
+        # (bars of the padding colour above and below), the corners follow it.
+        ds = D.SequenceDataset(self.tmp.name, (64, 48), scale_range=0, shift_frac=0, flip_prob=0.0, colour=0,
+                               empty_prior_prob=1.0, wide_prob=1.0)
+        seq = ds.sequences[0]
+        pad = torch.tensor(-D.MEAN_BGR / D.STD_BGR)[:, None]
+        for i in range(7):
+            rng = np.random.default_rng([3, i])
+            s = {k: torch.as_tensor(v) for k, v in ds.sample(i, rng).items()}
+            # The same draws: frame gap, then the band.
+            rng = np.random.default_rng([3, i])
+            rng.integers(max(0, i - 2), min(6, i + 2) + 1)
+            rng.random()  # wide or not (always wide here)
+            band_h = int(round(160 / rng.uniform(1.5, 1.9)))
+            y0 = int(rng.integers(0, 120 - band_h + 1))
+            top = 0.5 * 48 - 0.4 * 0.5 * band_h  # scale 0.4 = 64 / 160
+            image = s["image"]
+            self.assertEqual(float((image[:, 0, :] - pad).abs().max()), 0.0)  # bar row above
+            self.assertEqual(float((image[:, 47, :] - pad).abs().max()), 0.0)  # and below
+            self.assertGreater(float((image[:, 24, :] - pad).abs().max()), 0.1)  # picture in the middle
+            kp = np.array(seq["frames"][i]["objects"][0]["keypoints_px"])[1:]
+            if (s["reg_mask"] > 0).any():
+                expected = (kp - [0, y0]) * 0.4 + [0, top]
+                np.testing.assert_allclose(corners_cells(s), expected / 4, atol=1e-4)
+            else:  # the band cut the box away
+                self.assertTrue(kp[:, 1].max() <= y0 + 0.5 * band_h or kp[:, 1].min() >= y0 + 0.5 * band_h)
+
+    def test_crop_band_scales_the_visible_fraction(self):
+        kp = np.zeros((9, 2))
+        kp[1:, 1] = np.linspace(10, 50, 8)  # corner box rows 10..50
+        o = dict(keypoints_px=kp, visible_fraction=0.8)
+        D.crop_band(o, 30, 100)  # band rows 30..130: half the box stays
+        self.assertAlmostEqual(o["visible_fraction"], 0.4)
+        np.testing.assert_allclose(o["keypoints_px"][1:, 1], np.linspace(-20, 20, 8))
+        self.assertEqual(kp[1, 1], 10)  # the frame's own keypoints untouched
+        far = dict(keypoints_px=kp, visible_fraction=1.0)
+        D.crop_band(far, 60, 50)
+        self.assertEqual(far["visible_fraction"], 0.0)
+
 
 if __name__ == "__main__":
     unittest.main()
