@@ -46,6 +46,9 @@ def parse_args(argv=None):
                    help="learning rate factor of a pretrained backbone's layers (movenet: encoder and neck, "
                         "not the stem, whose new input channels start at zero); below 1 keeps them near their "
                         "real-image values")
+    p.add_argument("--backbone-lr-blocks", type=int, default=None, metavar="K",
+                   help="with --backbone-lr-scale: only the encoder's first K blocks at the reduced rate, the "
+                        "later blocks and the neck at the full rate (default: the whole encoder and neck)")
     p.add_argument("--warmup", type=int, default=200, help="linear warm-up steps")
     p.add_argument("--lr-drops", type=float, nargs="*", default=[0.6, 0.85],
                    help="fractions of --steps where the rate drops 10x")
@@ -195,14 +198,20 @@ def unpack_history(packed):
     return history
 
 
-def parameter_groups(net, backbone_lr_scale):
+def parameter_groups(net, backbone_lr_scale, early_blocks=None):
     """Adam parameter groups: the pretrained layers at backbone_lr_scale of the
     rate (their "lr_scale"), everything else at the full rate. One group when
-    the scale is 1 or the network has no pretrained part."""
+    the scale is 1 or the network has no pretrained part. early_blocks K: only
+    the encoder's first K blocks count as pretrained layers to keep (general
+    image features); the later blocks and the neck learn at the full rate."""
     pretrained = []
     if backbone_lr_scale != 1.0 and hasattr(net, "encoder") and hasattr(net, "neck"):
         stem = set(id(q) for q in net.encoder.stem.parameters()) if hasattr(net.encoder, "stem") else set()
-        pretrained = [q for q in list(net.encoder.parameters()) + list(net.neck.parameters()) if id(q) not in stem]
+        if early_blocks is None:
+            kept = list(net.encoder.parameters()) + list(net.neck.parameters())
+        else:
+            kept = [q for block in net.encoder.blocks[:early_blocks] for q in block.parameters()]
+        pretrained = [q for q in kept if id(q) not in stem]
     if not pretrained:
         return [dict(params=list(net.parameters()), lr_scale=1.0)]
     ids = set(id(q) for q in pretrained)
@@ -275,7 +284,7 @@ def train(a):
     start_from = ckpt_path if os.path.isfile(ckpt_path) else a.resume_from
     # Pretrained weights only for a fresh run: a checkpoint replaces them.
     net = M.build_network(a.backbone, num_categories=len(dataset.categories), pretrained=not start_from)
-    opt = torch.optim.Adam(parameter_groups(net, a.backbone_lr_scale), lr=a.lr)
+    opt = torch.optim.Adam(parameter_groups(net, a.backbone_lr_scale, a.backbone_lr_blocks), lr=a.lr)
     step, history = 0, []
     if start_from:
         # The run's own checkpoint first; else --resume-from (e.g. the committed

@@ -98,6 +98,13 @@ class BackboneLearningRateTest(unittest.TestCase):
         self.assertTrue(all(id(q) not in slow for q in net.heads.parameters()))
         self.assertEqual(sum(len(g["params"]) for g in groups), len(list(net.parameters())))
         self.assertGreater(len(slow), 0.5 * len(list(net.parameters())))
+        # Early blocks only: the first K blocks slow, later blocks and the neck at the full rate.
+        early = TR.parameter_groups(net, 0.1, early_blocks=6)
+        slow = set(id(q) for q in early[1]["params"])
+        self.assertEqual(slow, set(id(q) for b in net.encoder.blocks[:6] for q in b.parameters()))
+        self.assertTrue(all(id(q) not in slow for q in net.neck.parameters()))
+        self.assertTrue(all(id(q) not in slow for q in net.encoder.blocks[6].parameters()))
+        self.assertEqual(sum(len(g["params"]) for g in early), len(list(net.parameters())))
         # Scale 1 or a network trained from scratch: one group.
         self.assertEqual(len(TR.parameter_groups(net, 1.0)), 1)
         self.assertEqual(len(TR.parameter_groups(M.build_network("tiny", num_categories=1), 0.1)), 1)
