@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# Two models side by side, the numbers a model to ship must show (models/README.md,
+# #22): time on one host in one run, the 48 held-out renders, the real annotated
+# sequences, the image sizes of #20, and the real tuning clip (by eye).
+#
+#   scripts/compare_models.sh [OLD.onnx] NEW.onnx
+#
+# OLD defaults to models/box.onnx. Time is only worth quoting from an idle host
+# (no training beside it): both models run in the same call for that reason. Renders whatever held-out data is missing
+# (data/eval48, data/res/WxH, data/real). Environment: CPT_WS, CPT_COMPARE_OUT
+# (output/compare), CPT_COMPARE_EVAL48 (data/eval48), CPT_EVAL_THREADS (2), CPT_COMPARE_SIZES ("640x480 1280x720
+# 320x240 1280x960 640x360"; "" skips them).
+set -euo pipefail
+REPO=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+WS=${CPT_WS:-$REPO/.ws}
+export CPT_WS=$WS
+export PATH=/usr/bin:/bin:$PATH PYENV_VERSION=system
+if [ $# -eq 1 ]; then set -- "$REPO/models/box.onnx" "$1"; fi
+[ $# -eq 2 ] || { sed -n 2,12p "$0" >&2; exit 2; }
+OLD=$1
+NEW=$2
+for m in "$OLD" "$NEW"; do [ -f "$m" ] || { echo "[compare] no model $m" >&2; exit 1; }; done
+OUT=${CPT_COMPARE_OUT:-$REPO/output/compare}
+THREADS=${CPT_EVAL_THREADS:-2}
+read -r -a SIZES <<< "${CPT_COMPARE_SIZES-640x480 1280x720 320x240 1280x960 640x360}"
+BIN=$WS/devel/lib/centerpose_track
+for tool in evaluate render_sequences benchmark_pipeline track_video; do
+  [ -x "$BIN/$tool" ] || bash "$REPO/scripts/build.sh" evaluate render_sequences benchmark_pipeline track_video
+done
+mkdir -p "$OUT"
+name() { basename "$1" .onnx; }
+table() { grep -E "^CenterPose" "$1" || cat "$1" >&2; }
+
+echo "== time: network + tracker, node default flip (alternate), real cube, $THREADS threads, one run"
+[ -d "$REPO/data/real" ] || bash "$REPO/scripts/real_sequences.sh"
+for m in "$OLD" "$NEW"; do
+  "$BIN/benchmark_pipeline" --sequence "$REPO/data/real/visp_mbt_cube" --model "$m" --threads "$THREADS" \
+    --flip-test alternate --max-frames 60 --runs 3 | grep -E "^(benchmark_pipeline|network|track|total)"
+done | tee "$OUT/time.txt"
+
+echo "== real annotated sequences"
+CPT_ABLATION_OUT="$OUT/real" bash "$REPO/scripts/real_ablation.sh" "$(name "$OLD")=$OLD" "$(name "$NEW")=$NEW"
+
+echo "== 48 held-out renders (frame by frame: flip off; full: alternate)"
+E48=${CPT_COMPARE_EVAL48:-$REPO/data/eval48}
+[ -d "$E48" ] || "$BIN/render_sequences" --output "$E48" --sequences 48 --frames 100 --width 320 --height 240 \
+  --seed 900000 --objects 2 > /dev/null
+for m in "$OLD" "$NEW"; do
+  for row in "frame_by_frame off" "full alternate"; do
+    read -r r flip <<< "$row"
+    log="$OUT/eval48_$(name "$m")_$r.txt"
+    "$BIN/evaluate" --sequences "$E48" --model "$m" --threads "$THREADS" --rows "$r" --tables 1 \
+      --metric-scale plane --flip-test "$flip" --out-dir "$OUT/eval48_$(name "$m")_$r" > "$log" 2>&1
+    echo "$(name "$m"): $(table "$log")"
+  done
+done
+
+for size in "${SIZES[@]}"; do
+  echo "== image size $size (12 scenes of seeds 910000.., blur, noise)"
+  dir=$REPO/data/res/$size
+  [ -d "$dir" ] || "$BIN/render_sequences" --output "$dir" --sequences 12 --frames 60 --seed 910000 --objects 2 \
+    --fov-deg 50 --blur --noise --width "${size%x*}" --height "${size#*x}" > /dev/null
+  for m in "$OLD" "$NEW"; do
+    log="$OUT/res_${size}_$(name "$m").txt"
+    "$BIN/evaluate" --sequences "$dir" --model "$m" --threads "$THREADS" --rows frame_by_frame,full --tables 1 \
+      --metric-scale plane --flip-test alternate > "$log" 2>&1
+    table "$log" | sed "s/^/$(name "$m"): /"
+  done
+done
+
+echo "== real tuning clip (by eye): ViSP's video/cube.mpeg and cube/"
+VISP=$(dpkg -L visp-images-data | awk '/\/ViSP-images$/ && !found { print; found = 1 }')
+for m in "$OLD" "$NEW"; do
+  for clip in "video_cube|$VISP/video/cube.mpeg" "dotted_cube|$VISP/cube/image.*.pgm"; do
+    IFS='|' read -r clip_name input <<< "$clip"
+    dir="$OUT/eye_$(name "$m")_$clip_name"
+    "$BIN/track_video" --input "$input" --hfov-deg 50 --model "$m" --output "$dir" > "$dir.log" 2>&1 \
+      || { cat "$dir.log" >&2; continue; }
+    /usr/bin/python3 "$REPO/scripts/overlay_sheet.py" --input "$dir/overlay.avi" --output "$dir.png" --count 6 \
+      --columns 3 --scale 1.0 --title "$clip_name: $(name "$m")" > /dev/null
+    echo "$(name "$m") $clip_name: $(grep -E "frames_with_output" "$dir/summary.txt"), sheet $dir.png"
+  done
+done
