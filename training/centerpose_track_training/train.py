@@ -160,8 +160,11 @@ def ensure_data(a):
     os.replace(tmp, a.data)
 
 
-def learning_rate(a, step):
-    lr = a.lr * min(1.0, (step + 1) / max(1, a.warmup))
+def learning_rate(a, step, warmup_from=0):
+    """The rate at a step: linear warm-up over a.warmup steps from warmup_from
+    (0, or the step where Adam restarted on a checkpoint: its moments are new,
+    and the full rate at once upsets pretrained layers), then 10x per drop."""
+    lr = a.lr * min(1.0, (step - warmup_from + 1) / max(1, a.warmup))
     for frac in a.lr_drops:
         if step >= frac * a.steps:
             lr *= 0.1
@@ -286,6 +289,8 @@ def train(a):
     net = M.build_network(a.backbone, num_categories=len(dataset.categories), pretrained=not start_from)
     opt = torch.optim.Adam(parameter_groups(net, a.backbone_lr_scale, a.backbone_lr_blocks), lr=a.lr)
     step, history = 0, []
+    restarted = False
+    a.warmup_from = 0
     if start_from:
         # The run's own checkpoint first; else --resume-from (e.g. the committed
         # checkpoint of the shipped model, so a later session continues it).
@@ -296,8 +301,12 @@ def train(a):
         except ValueError:
             # Another grouping (--backbone-lr-scale changed, or a checkpoint of
             # another run): the weights carry on, Adam's moments start afresh.
-            print("optimizer state of %s does not fit these parameter groups: Adam restarts" % start_from)
+            print("optimizer state of %s does not fit these parameter groups: Adam restarts, with a warm-up"
+                  % start_from)
+            restarted = True
         step, history = ckpt["step"], unpack_history(ckpt["history"])
+        # A warm-up begun at a restart carries on when this run resumes its own checkpoint.
+        a.warmup_from = step if restarted else int(ckpt.get("args", {}).get("warmup_from", 0))
         print(f"resumed from {start_from} at step {step}", flush=True)
     print(f"{len(dataset)} samples in {len(dataset.sequences)} sequences, {M.count_parameters(net) / 1e6:.2f} M "
           f"parameters, input {input_px[0]}x{input_px[1]}, batch {a.batch_size}, {a.steps} steps -> {out}", flush=True)
@@ -321,7 +330,7 @@ def train(a):
                     break  # the loader's workers saw the same signal
                 raise
             for g in opt.param_groups:
-                g["lr"] = learning_rate(a, step) * g.get("lr_scale", 1.0)
+                g["lr"] = learning_rate(a, step, a.warmup_from) * g.get("lr_scale", 1.0)
             outputs = net(batch["image"], batch["pre_img"], batch["pre_hm"], batch["pre_hm_hp"])
             total, terms = L.centerpose_track_loss(outputs, batch, a.loss_weights, a.kld_b)
             opt.zero_grad()

@@ -109,6 +109,16 @@ if __name__ == "__main__":
 
 
 class LossWeightArgumentTest(unittest.TestCase):
+    def test_learning_rate_warms_up_again_after_an_adam_restart(self):
+        a = TR.parse_args(["--lr", "1e-3", "--warmup", "100", "--steps", "1000", "--lr-drops", "0.8"])
+        self.assertAlmostEqual(TR.learning_rate(a, 0), 1e-5)
+        self.assertAlmostEqual(TR.learning_rate(a, 500), 1e-3)
+        # Restarted at step 500: the same ramp from there, and the drops where they were.
+        self.assertAlmostEqual(TR.learning_rate(a, 500, warmup_from=500), 1e-5)
+        self.assertAlmostEqual(TR.learning_rate(a, 549, warmup_from=500), 5e-4)
+        self.assertAlmostEqual(TR.learning_rate(a, 700, warmup_from=500), 1e-3)
+        self.assertAlmostEqual(TR.learning_rate(a, 850, warmup_from=500), 1e-4)
+
     def test_overrides_are_parsed_and_checked(self):
         a = TR.parse_args(["--loss-weight", "scale_l1=4", "hps=0.5"])
         self.assertEqual(a.loss_weights, {"scale_l1": 4.0, "hps": 0.5})
