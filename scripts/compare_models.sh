@@ -69,15 +69,6 @@ for size in "${SIZES[@]}"; do
 done
 
 echo "== real tuning clip (by eye): ViSP's video/cube.mpeg and cube/"
-VISP=$(dpkg -L visp-images-data | awk '/\/ViSP-images$/ && !found { print; found = 1 }')
 for m in "$OLD" "$NEW"; do
-  for clip in "video_cube|$VISP/video/cube.mpeg" "dotted_cube|$VISP/cube/image.*.pgm"; do
-    IFS='|' read -r clip_name input <<< "$clip"
-    dir="$OUT/eye_$(name "$m")_$clip_name"
-    "$BIN/track_video" --input "$input" --hfov-deg 50 --model "$m" --output "$dir" > "$dir.log" 2>&1 \
-      || { cat "$dir.log" >&2; continue; }
-    /usr/bin/python3 "$REPO/scripts/overlay_sheet.py" --input "$dir/overlay.avi" --output "$dir.png" --count 6 \
-      --columns 3 --scale 1.0 --title "$clip_name: $(name "$m")" > /dev/null
-    echo "$(name "$m") $clip_name: $(grep -E "frames_with_output" "$dir/summary.txt"), sheet $dir.png"
-  done
+  bash "$REPO/scripts/tuning_clips.sh" "$m" "$OUT/eye_$(name "$m")" || true
 done

@@ -132,17 +132,7 @@ if [ "${CPT_EVAL_REAL:-1}" = 1 ] && [ -n "$MODEL" ] && [ "$MODEL" != none ] && [
     echo "[eval] the real-footage evaluation failed" >&2
     status=1
   fi
-  VISP=$(dpkg -L visp-images-data | awk '/\/ViSP-images$/ && !found { print; found = 1 }')
-  for clip in "video_cube|$VISP/video/cube.mpeg" "dotted_cube|$VISP/cube/image.*.pgm"; do
-    IFS='|' read -r name input <<< "$clip"
-    # No calibration ships with these clips: a 50 degree field of view is guessed.
-    "$BIN/track_video" --input "$input" --hfov-deg 50 --model "$MODEL" --output "$OUT/real_by_eye/$name" \
-      > "$OUT/real_by_eye_$name.txt" 2>&1 || { cat "$OUT/real_by_eye_$name.txt" >&2; status=1; continue; }
-    /usr/bin/python3 "$REPO/scripts/overlay_sheet.py" --input "$OUT/real_by_eye/$name/overlay.avi" \
-      --output "$OUT/real_by_eye/$name.png" --count 6 --columns 3 --scale 1.0 --title "$name: $(basename "$MODEL")"
-    grep -E "frames_with_output|tracks_per_frame_mean|distinct_track_ids" "$OUT/real_by_eye/$name/summary.txt" \
-      | sed "s/^/[eval] $name /"
-  done
+  bash "$REPO/scripts/tuning_clips.sh" "$MODEL" "$OUT/real_by_eye" | sed "s/^/[eval] /" || status=1
 fi
 echo "[eval] results in $OUT: table1.md table2.md table1.csv table2.csv, <network>/per_frame.csv, plots/<network>/*.png"
 [ -f "$OUT/real_table.md" ] && echo "[eval] real footage: $OUT/real_table.md, $OUT/real_by_eye/*.png"
