@@ -10,6 +10,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
+from .labelling import canonical_rotation, relabel, up_in_camera
 from .prior_noise import PriorNoiseParams, noisy_prior_heatmaps
 from .targets import apply_affine, encode_targets, input_width_height, letterbox_affine
 
@@ -17,6 +18,12 @@ MEAN_BGR = np.array([0.408, 0.447, 0.470], np.float32)
 STD_BGR = np.array([0.289, 0.274, 0.278], np.float32)
 # Horizontal flip: corner (sx, sy, sz) -> (-sx, sy, sz), i.e. 1<->5, 2<->6, 3<->7, 4<->8.
 FLIP_KEYPOINTS = np.array([0, 5, 6, 7, 8, 1, 2, 3, 4])
+
+
+# How the corners of a box are labelled in the targets: "canonical" (labelling.py,
+# the image determines it) or "as-rendered" (the renderer's object frame; runs
+# before the canonical labels).
+LABELS = ("canonical", "as-rendered")
 
 
 def load_sequence(folder):
@@ -39,18 +46,38 @@ def list_sequences(root):
                   if os.path.isfile(os.path.join(root, d, "annotation.json")))
 
 
-def frame_objects(seq, index, categories=None):
-    """Per-object dicts of one frame for targets.encode_targets."""
+def frame_objects(seq, index, categories=None, relabelling=None):
+    """Per-object dicts of one frame for targets.encode_targets. relabelling:
+    object id -> G (labelling.CUBE_ROTATIONS) to apply, e.g. canonical_labelling's."""
     frame = seq["frames"][index]
     objs = []
     for o in frame.get("objects", []):
         oid = int(o["id"])
         cat = seq.get("category", "")
-        objs.append(dict(id=oid, keypoints_px=np.asarray(o["keypoints_px"], np.float64),
+        keypoints = np.asarray(o["keypoints_px"], np.float64)
+        dims = seq["dimensions"].get(oid, [1.0, 1.0, 1.0])
+        if relabelling and oid in relabelling:
+            keypoints, dims = relabel(keypoints, dims, relabelling[oid])
+        objs.append(dict(id=oid, keypoints_px=keypoints,
                          visible_fraction=float(o.get("visible_fraction", 1.0)),
-                         dimensions_m=seq["dimensions"].get(oid, [1.0, 1.0, 1.0]),
+                         dimensions_m=dims,
                          category_index=(categories.index(cat) if categories and cat in categories else 0)))
     return objs
+
+
+def canonical_labelling(seq, index):
+    """object id -> G making each box's labels in frame `index` canonical
+    (labelling.py); empty when the frame lacks T_world_camera or a pose."""
+    frame = seq["frames"][index]
+    if "T_world_camera" not in frame:
+        return {}
+    up = up_in_camera(frame["T_world_camera"])
+    out = {}
+    for o in frame.get("objects", []):
+        if "T_camera_object" in o:
+            T = np.asarray(o["T_camera_object"], np.float64).reshape(4, 4)
+            out[int(o["id"])] = canonical_rotation(T[:3, :3], up, T[:3, 3])
+    return out
 
 
 # SPEC section 1 (/255, minus mean, divided by std) per channel and 8-bit value,
@@ -121,7 +148,7 @@ class SequenceDataset(Dataset):
 
     def __init__(self, roots, input_size=256, augment=True, max_frame_gap=3, prior=PriorNoiseParams(),
                  scale_range=0.15, shift_frac=0.1, flip_prob=0.5, colour=0.2, empty_prior_prob=0.35, seed=0,
-                 wide_prob=0.0):
+                 wide_prob=0.0, labels="canonical"):
         roots = [roots] if isinstance(roots, str) else list(roots)
         self.sequences = [load_sequence(f) for r in roots for f in list_sequences(r)]
         if not self.sequences:
@@ -131,6 +158,9 @@ class SequenceDataset(Dataset):
         self.scale_range, self.shift_frac, self.flip_prob, self.colour = scale_range, shift_frac, flip_prob, colour
         self.empty_prior_prob = empty_prior_prob
         self.wide_prob = wide_prob
+        if labels not in LABELS:
+            raise ValueError(f"labels {labels!r}: one of {', '.join(LABELS)}")
+        self.labels = labels
         self.seed = seed
         self.epoch = 0
         self.categories = sorted({s.get("category", "") for s in self.sequences})
@@ -155,7 +185,11 @@ class SequenceDataset(Dataset):
         image, pre = self._image(seq, t), self._image(seq, k)
         h, w = image.shape[:2]
         s = self.input_size
-        objs, prev_objs = frame_objects(seq, t, self.categories), frame_objects(seq, k, self.categories)
+        # 1a. Labels: frame t's canonical labelling for both frames, so that the
+        # tracking offsets and the prior join each corner to itself.
+        relabelling = canonical_labelling(seq, t) if self.labels == "canonical" else None
+        objs = frame_objects(seq, t, self.categories, relabelling)
+        prev_objs = frame_objects(seq, k, self.categories, relabelling)
         # 1b. A wide camera from a 4:3 frame: a band of rows (aspect 1.5-1.9), so
         # that training sees a 16:9 frame's letterbox bars above and below.
         if self.augment and self.wide_prob > 0 and rng.random() < self.wide_prob:

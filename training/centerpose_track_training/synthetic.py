@@ -38,6 +38,12 @@ def write_sequence(folder, frames=6, width=160, height=120, seed=0, name="synthe
                camera=dict(fx=fx, fy=fy, cx=cx, cy=cy, distortion=[]),
                objects=[dict(id=0, category="box", dimensions_m=dims.tolist(), T_world_object=np.eye(4).ravel().tolist())],
                frames=[])
+    # World: z up along the box's y, origin under its first position (docs/sequence_format.md).
+    R_camera_world = rot_x(-0.4) @ np.diag([1.0, -1.0, -1.0]) @ np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]])
+    T_camera_world = np.eye(4)
+    T_camera_world[:3, :3] = R_camera_world
+    T_camera_world[:3, 3] = t0 - R_camera_world[:, 2] * dims[1] / 2.0
+    T_world_camera = np.linalg.inv(T_camera_world)
     for f in range(frames):
         # Object y up = camera -y, front (+z) towards the camera; the camera looks down a little.
         R = rot_x(-0.4) @ np.diag([1.0, -1.0, -1.0]) @ rot_y(yaw0 + yaw_rate * f)
@@ -59,7 +65,7 @@ def write_sequence(folder, frames=6, width=160, height=120, seed=0, name="synthe
         inside = [bool(0 <= x < width and 0 <= y < height) for x, y in kp]
         lo, hi = kp[1:].min(axis=0), kp[1:].max(axis=0)
         box = [float(max(lo[0], 0)), float(max(lo[1], 0)), float(min(hi[0], width - 1)), float(min(hi[1], height - 1))]
-        ann["frames"].append(dict(index=f, image=image_name, stamp=f / 30.0, T_world_camera=np.eye(4).ravel().tolist(),
+        ann["frames"].append(dict(index=f, image=image_name, stamp=f / 30.0, T_world_camera=T_world_camera.ravel().tolist(),
                                   objects=[dict(id=0, T_camera_object=T.ravel().tolist(), keypoints_px=kp.tolist(),
                                                 keypoint_visible=inside, box_px=box, visible_fraction=1.0)]))
     with open(os.path.join(folder, "annotation.json"), "w") as fobj:

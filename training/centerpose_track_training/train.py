@@ -16,7 +16,7 @@ from torch.utils.data import DataLoader
 from . import export as E
 from . import losses as L
 from . import model as M
-from .data import SequenceDataset, list_sequences
+from .data import LABELS, SequenceDataset, list_sequences
 from .prior_noise import PriorNoiseParams
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
@@ -65,6 +65,10 @@ def parse_args(argv=None):
     p.add_argument("--wide-prob", type=float, default=0.0,
                    help="share of samples cut to a wide band (aspect 1.5-1.9) of their 4:3 frame, so that a "
                         "16:9 camera's letterbox is seen in training (default 0: off)")
+    p.add_argument("--labels", choices=LABELS, default=None,
+                   help="corner labels of the targets: canonical (y up, front to the camera; training/"
+                        "centerpose_track_training/labelling.py) or as-rendered. Default: canonical for a new "
+                        "run, and what the run's own checkpoint was trained with when it resumes")
     p.add_argument("--empty-prior-prob", type=float, default=0.35,
                    help="fraction of samples whose prior heatmaps are all zero (frame-by-frame mode)")
     p.add_argument("--prior-shift", type=float, default=0.1,
@@ -264,6 +268,17 @@ def batches(loader, dataset, start_epoch):
         epoch += 1
 
 
+def run_labels(requested, own_checkpoint):
+    """The corner labels a run trains with: the requested ones; else those its own
+    checkpoint was trained with (a run saved before the option: as-rendered), so
+    that a resumed run does not change its targets; else canonical."""
+    if requested:
+        return requested
+    if os.path.isfile(own_checkpoint):
+        return torch.load(own_checkpoint, map_location="cpu").get("args", {}).get("labels", "as-rendered")
+    return "canonical"
+
+
 def train(a):
     torch.set_num_threads(a.threads)
     torch.manual_seed(a.seed)
@@ -275,8 +290,9 @@ def train(a):
     for extra in a.extra_data:
         if not list_sequences(extra):
             raise FileNotFoundError(f"--extra-data {extra}: no sequence folders (annotation.json) there")
+    a.labels = run_labels(a.labels, ckpt_path)
     dataset = SequenceDataset([a.data] + list(a.extra_data), input_px, augment=not a.no_augment, seed=a.seed,
-                              empty_prior_prob=a.empty_prior_prob, wide_prob=a.wide_prob,
+                              empty_prior_prob=a.empty_prior_prob, wide_prob=a.wide_prob, labels=a.labels,
                               prior=PriorNoiseParams(object_shift_sigma_box=a.prior_shift,
                                                      object_scale_sigma=a.prior_scale,
                                                      object_flip_prob=a.prior_flip))

@@ -118,9 +118,10 @@ class SequenceDatasetTest(unittest.TestCase):
 
     def test_wide_band_is_a_letterboxed_crop_with_its_corners(self):
         # Every sample cut to a band of rows: the image is the band's letterbox
-        # (bars of the padding colour above and below), the corners follow it.
+        # (bars of the padding colour above and below), the corners follow it
+        # (the file's labels, compared below with the file's corners).
         ds = D.SequenceDataset(self.tmp.name, (64, 48), scale_range=0, shift_frac=0, flip_prob=0.0, colour=0,
-                               empty_prior_prob=1.0, wide_prob=1.0)
+                               empty_prior_prob=1.0, wide_prob=1.0, labels="as-rendered")
         seq = ds.sequences[0]
         pad = torch.tensor(-D.MEAN_BGR / D.STD_BGR)[:, None]
         for i in range(7):
