@@ -5,8 +5,10 @@
 #
 #   scripts/compare_models.sh [OLD.onnx] NEW.onnx
 #
-# OLD defaults to models/box.onnx. Time is only worth quoting from an idle host
-# (no training beside it): both models run in the same call for that reason. Renders whatever held-out data is missing
+# Renders are scored with evaluate --any-labelling (a box's labels are a convention;
+# docs/evaluation.md), the real cube by its 24 labellings anyway. OLD defaults to
+# models/box.onnx. Time is only worth quoting from an idle host (no training
+# beside it): both models run in the same call for that reason. Renders whatever held-out data is missing
 # (data/eval48, data/res/WxH, data/real). Environment: CPT_WS, CPT_COMPARE_OUT
 # (output/compare), CPT_COMPARE_EVAL48 (data/eval48), CPT_EVAL_THREADS (2), CPT_COMPARE_SIZES ("640x480 1280x720
 # 320x240 1280x960 640x360"; "" skips them).
@@ -16,7 +18,7 @@ WS=${CPT_WS:-$REPO/.ws}
 export CPT_WS=$WS
 export PATH=/usr/bin:/bin:$PATH PYENV_VERSION=system
 if [ $# -eq 1 ]; then set -- "$REPO/models/box.onnx" "$1"; fi
-[ $# -eq 2 ] || { sed -n 2,12p "$0" >&2; exit 2; }
+[ $# -eq 2 ] || { sed -n 2,14p "$0" >&2; exit 2; }
 OLD=$1
 NEW=$2
 for m in "$OLD" "$NEW"; do [ -f "$m" ] || { echo "[compare] no model $m" >&2; exit 1; }; done
@@ -50,7 +52,7 @@ for m in "$OLD" "$NEW"; do
     read -r r flip <<< "$row"
     log="$OUT/eval48_$(name "$m")_$r.txt"
     "$BIN/evaluate" --sequences "$E48" --model "$m" --threads "$THREADS" --rows "$r" --tables 1 \
-      --metric-scale plane --flip-test "$flip" --out-dir "$OUT/eval48_$(name "$m")_$r" > "$log" 2>&1
+      --metric-scale plane --any-labelling --flip-test "$flip" --out-dir "$OUT/eval48_$(name "$m")_$r" > "$log" 2>&1
     echo "$(name "$m"): $(table "$log")"
   done
 done
@@ -63,7 +65,7 @@ for size in "${SIZES[@]}"; do
   for m in "$OLD" "$NEW"; do
     log="$OUT/res_${size}_$(name "$m").txt"
     "$BIN/evaluate" --sequences "$dir" --model "$m" --threads "$THREADS" --rows frame_by_frame,full --tables 1 \
-      --metric-scale plane --flip-test alternate > "$log" 2>&1
+      --metric-scale plane --any-labelling --flip-test alternate > "$log" 2>&1
     table "$log" | sed "s/^/$(name "$m"): /"
   done
 done

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 namespace centerpose_track {
 
@@ -21,12 +22,13 @@ CornerArray cornerVelocity(const Detection& d) {
   return v;
 }
 
-// The detection with its corners relabelled as the same box turned half a turn
-// about up (front <-> back), every per-corner field alike.
-Detection halfTurnRelabelled(const Detection& d) {
+// The detection with its corners relabelled as the same box turned
+// quarter_turns quarters about up (2: front <-> back), every per-corner field
+// alike; an odd number swaps the x and z dimensions.
+Detection turnedAboutUp(const Detection& d, int quarter_turns) {
   Detection r = d;
   for (int i = 0; i < kNumCorners; ++i) {
-    const int j = halfTurnAboutUpCorner(i);
+    const int j = turnAboutUpCorner(i, quarter_turns);
     r.corner_disp_px[i] = d.corner_disp_px[j];
     r.corner_disp_sigma_px[i] = d.corner_disp_sigma_px[j];
     r.corner_hm_px[i] = d.corner_hm_px[j];
@@ -37,14 +39,19 @@ Detection halfTurnRelabelled(const Detection& d) {
     r.corner_sigma_px[i] = d.corner_sigma_px[j];
     r.tracking_hp_px[i] = d.tracking_hp_px[j];
   }
+  if (quarter_turns % 2 == 1) {
+    std::swap(r.dimensions_rel.x(), r.dimensions_rel.z());
+    std::swap(r.dimensions_sigma.x(), r.dimensions_sigma.z());
+  }
   return r;
 }
 
-// Sum of squared distances between finite corner pairs, over `expected`.
-double labellingCost(const CornerArray& corner_px, const CornerArray& expected_px, bool half_turn) {
+// Sum of squared distances between finite corner pairs, over `expected`, with
+// the corners relabelled by quarter_turns about up.
+double labellingCost(const CornerArray& corner_px, const CornerArray& expected_px, int quarter_turns) {
   double cost = 0.0;
   for (int i = 0; i < kNumCorners; ++i) {
-    const Eigen::Vector2d& c = corner_px[half_turn ? halfTurnAboutUpCorner(i) : i];
+    const Eigen::Vector2d& c = corner_px[turnAboutUpCorner(i, quarter_turns)];
     if (c.allFinite() && expected_px[i].allFinite()) cost += (c - expected_px[i]).squaredNorm();
   }
   return cost;
@@ -122,25 +129,34 @@ const std::vector<Track>& Tracker::step(const std::vector<Detection>& detections
 void Tracker::updateMatched(Track& track, TrackFilters& filters, const Detection& matched) {
   filters.corners.predict();
   // Not in the paper: a detection whose corners match the track better after a
-  // half turn about up (front and back confused, the same box in space) is
-  // relabelled first; fusing it as it is would average each corner with its
-  // opposite one and shrink the box.
+  // half turn about up (front and back confused, the same box in space) or a
+  // quarter turn (labels that follow the view) is relabelled first; fusing it as
+  // it is would average each corner with another one and shrink the box.
   CornerArray expected_px = track.corner_px;
   if (params_.use_kalman_filter)
     for (int i = 0; i < kNumCorners; ++i) expected_px[i] = filters.corners.position(i);
-  bool relabel = params_.relabel_half_turn && labellingCost(matched.corner_px, expected_px, true) <
-                                                   labellingCost(matched.corner_px, expected_px, false);
-  filters.half_turns_in_a_row = relabel ? filters.half_turns_in_a_row + 1 : 0;
-  if (relabel && params_.half_turn_track_after > 0 && filters.half_turns_in_a_row >= params_.half_turn_track_after) {
+  int turns = 0;
+  double best_cost = labellingCost(matched.corner_px, expected_px, 0);
+  for (int k = 1; k < 4; ++k) {
+    if (!(k == 2 ? params_.relabel_half_turn : params_.relabel_quarter_turn)) continue;
+    const double cost = labellingCost(matched.corner_px, expected_px, k);
+    if (cost < best_cost) {
+      best_cost = cost;
+      turns = k;
+    }
+  }
+  filters.half_turns_in_a_row = turns == 2 ? filters.half_turns_in_a_row + 1 : 0;
+  if (turns == 2 && params_.half_turn_track_after > 0 &&
+      filters.half_turns_in_a_row >= params_.half_turn_track_after) {
     // The detections agree with each other against the track: the track's birth
     // had front and back swapped. Turn the track and take the detection as it is.
     turnHalfAboutUp(track, filters);
     filters.half_turns_in_a_row = 0;
-    relabel = false;
+    turns = 0;
   }
   Detection relabelled;  // copied only when needed: this runs per match and frame
-  if (relabel) relabelled = halfTurnRelabelled(matched);
-  const Detection& detection = relabel ? relabelled : matched;
+  if (turns != 0) relabelled = turnedAboutUp(matched, turns);
+  const Detection& detection = turns != 0 ? relabelled : matched;
   const CornerArray velocity = cornerVelocity(detection);
   const CornerArray* velocity_px = detection.has_tracking ? &velocity : nullptr;
   filters.corners.update(detection.corner_px, detection.corner_sigma_px, velocity_px);

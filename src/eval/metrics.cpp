@@ -199,9 +199,10 @@ const std::vector<Eigen::Matrix3d>& cubeRotations() {
   return rotations;
 }
 
-EvalGroundTruth relabelCube(const EvalGroundTruth& truth, const Eigen::Matrix3d& R_old_new) {
+EvalGroundTruth relabelCuboid(const EvalGroundTruth& truth, const Eigen::Matrix3d& R_old_new) {
   EvalGroundTruth out = truth;
   out.T_camera_object.linear() = truth.T_camera_object.linear() * R_old_new;
+  out.dimensions_m = R_old_new.cwiseAbs().transpose() * truth.dimensions_m;
   // Corner k of the new labelling sits at R_old_new * sign_k in the old frame:
   // the old corner of those signs.
   for (int k = 1; k < kNumKeypoints; ++k) {
@@ -214,12 +215,12 @@ EvalGroundTruth relabelCube(const EvalGroundTruth& truth, const Eigen::Matrix3d&
   return out;
 }
 
-EvalGroundTruth bestCubeLabelling(const Keypoints2d& predicted_px, const EvalGroundTruth& truth,
-                                  int image_width_px, int image_height_px) {
+EvalGroundTruth bestCuboidLabelling(const Keypoints2d& predicted_px, const EvalGroundTruth& truth,
+                                    int image_width_px, int image_height_px) {
   EvalGroundTruth best = truth;
   double best_error = std::numeric_limits<double>::infinity();
   for (const Eigen::Matrix3d& R : cubeRotations()) {
-    EvalGroundTruth candidate = relabelCube(truth, R);
+    EvalGroundTruth candidate = relabelCuboid(truth, R);
     const double error =
         meanCornerErrorNormalised(predicted_px, candidate.keypoints_px, image_width_px, image_height_px);
     if (error < best_error) {
@@ -254,17 +255,24 @@ void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions
   };
   const auto metric = [&](size_t p, double height_m) { return scaledBox(predictions[p], scale_of(p, height_m)); };
 
-  // 1. Every prediction against every ground truth, at that truth's scale (or the plane's).
+  // 1. Every prediction against every ground truth, at that truth's scale (or
+  //    the plane's), the truth in the labelling it is scored in: its own, or for
+  //    a cube (or any box with any_labelling) the one nearest the prediction,
+  //    whose height is then along the prediction's y.
   std::vector<double> scores;
   std::vector<std::vector<double>> iou(predictions.size(), std::vector<double>(truths.size(), 0.0));
   std::vector<std::vector<Eigen::Isometry3d>> best_pose(predictions.size(),
                                                         std::vector<Eigen::Isometry3d>(truths.size()));
+  std::vector<std::vector<EvalGroundTruth>> labelled(predictions.size());
   for (size_t p = 0; p < predictions.size(); ++p) {
     const EvalPrediction& pred = predictions[p];
     scores.push_back(pred.score);
     for (size_t g = 0; g < truths.size(); ++g) {
+      labelled[p].push_back(truths[g].symmetry == ObjectSymmetry::kCube || params_.any_labelling
+                                ? bestCuboidLabelling(pred.keypoints_px, truths[g], camera.width, camera.height)
+                                : truths[g]);
       const OrientedBox truth(truths[g].T_camera_object, truths[g].dimensions_m);
-      const OrientedBox box = metric(p, truths[g].dimensions_m.y());
+      const OrientedBox box = metric(p, labelled[p][g].dimensions_m.y());
       const SymmetricIou result = compareBoxes(box, truth, steps);
       iou[p][g] = result.iou;
       best_pose[p][g] = result.best_pose;
@@ -287,10 +295,7 @@ void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions
     record.translation_jitter_m = record.rotation_jitter_deg = kNaN;
     const int g = match[p];
     if (g >= 0) {
-      const EvalGroundTruth truth =
-          truths[g].symmetry == ObjectSymmetry::kCube
-              ? bestCubeLabelling(pred.keypoints_px, truths[g], camera.width, camera.height)
-              : truths[g];
+      const EvalGroundTruth& truth = labelled[p][g];
       record.gt_id = truth.id;
       record.iou = iou[p][g];
       record.corner_error_norm = meanCornerErrorNormalised(pred.keypoints_px, truth.keypoints_px, camera.width,
@@ -317,7 +322,7 @@ void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions
     const int key = pred.track_id >= 0 ? pred.track_id : -1 - truths[g].id;
     TrackHistory& history = tracks_[{sequence_, key}];
     double height_m = pred.height_m;
-    if (!(height_m > 0.0) && g >= 0) height_m = truths[g].dimensions_m.y();
+    if (!(height_m > 0.0) && g >= 0) height_m = labelled[p][g].dimensions_m.y();
     if (!(height_m > 0.0)) height_m = history.height_m;
     if (height_m > 0.0) history.height_m = height_m;
     const double scale = scale_of(p, height_m);  // 0 without plane or height

@@ -30,6 +30,7 @@ void readCoreParams(const ros::NodeHandle& core, CoreParams* p) {
   read(core, "use_kalman_filter", &p->use_kalman_filter);
   read(core, "use_dimension_filter", &p->use_dimension_filter);
   read(core, "relabel_half_turn", &p->relabel_half_turn);
+  read(core, "relabel_quarter_turn", &p->relabel_quarter_turn);
   read(core, "half_turn_track_after", &p->half_turn_track_after);
   read(core, "new_thresh", &p->new_thresh);
   read(core, "max_age", &p->max_age);

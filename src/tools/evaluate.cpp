@@ -39,6 +39,9 @@ void usage() {
          "  --csv FILE            per-frame CSV only (scripts/plot_sequence_errors.py input)\n"
          "  --json FILE           summary only\n"
          "  --symmetric           best IoU about the up axis (bottle, cup)\n"
+         "  --any-labelling       every box scored in its labelling nearest the prediction (of the 24 of\n"
+         "                        its cuboid, dimensions permuted), as \"symmetry\": \"cube\" objects are:\n"
+         "                        for models trained on canonical labels (default: the annotated one)\n"
          "  --metric-scale NAME   height (the truth's; default) or plane (the box stands on the ground plane)\n"
          "  --ground-plane A,B,C,D  the plane A x + B y + C z + D = 0 in the world frame, normal up\n"
          "                        (default 0,0,1,0: the renderer's floor)\n"
@@ -141,6 +144,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--csv") o->csv = value();
     else if (a == "--json") o->json = value();
     else if (a == "--symmetric") r.eval.symmetric = true;
+    else if (a == "--any-labelling") r.eval.any_labelling = true;
     else if (a == "--metric-scale") r.eval.metric_scale = parseMetricScale(value());
     else if (a == "--ground-plane") r.eval.ground_plane_world = parsePlane(value());
     else if (a == "--min-visible") r.min_visible = std::stod(value());
@@ -161,6 +165,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--sim-false-peak") r.sim.false_peak_probability = std::stod(value());
     else if (a == "--process-noise") r.core.process_noise_px2 = std::stod(value());
     else if (a == "--relabel") r.core.relabel_half_turn = std::stoi(value()) != 0;
+    else if (a == "--relabel-quarter") r.core.relabel_quarter_turn = std::stoi(value()) != 0;
     else if (a == "--half-turn-track-after") r.core.half_turn_track_after = std::stoi(value());
     else if (a == "--refine-dims") r.core.pnp_refine_dimensions = std::stoi(value()) != 0;
     else if (a == "--confidence-weights") r.core.confidence = confidenceWeightsFrom(value());

@@ -433,13 +433,13 @@ struct CubeCase {
   CameraIntrinsics camera = testCamera();
   EvalGroundTruth truth;
   EvalPrediction turned;
-  CubeCase(int rotation_index, ObjectSymmetry symmetry) {
+  CubeCase(int rotation_index, ObjectSymmetry symmetry, const Eigen::Vector3d& dims_m = Eigen::Vector3d::Constant(0.1)) {
     truth.id = 0;
-    truth.dimensions_m = Eigen::Vector3d::Constant(0.1);
+    truth.dimensions_m = dims_m;
     truth.T_camera_object = pose({0.05, 0.02, 0.8}, 0.5, Eigen::Vector3d(0.3, 1, 0.2));
     truth.symmetry = symmetry;
     projectCuboid(camera, truth.T_camera_object, truth.dimensions_m, &truth.keypoints_px);
-    EvalGroundTruth as_labelled = relabelCube(truth, cubeRotations()[rotation_index]);
+    EvalGroundTruth as_labelled = relabelCuboid(truth, cubeRotations()[rotation_index]);
     turned = perfectPrediction(as_labelled, 1, 0.9);
     Keypoints2d reprojected;  // the relabelled corners are the projection of the turned pose
     projectCuboid(camera, as_labelled.T_camera_object, as_labelled.dimensions_m, &reprojected);
@@ -458,6 +458,35 @@ TEST(CubeSymmetryTest, AnyLabellingOfACubeScoresAsTheSameBox) {
     EXPECT_NEAR(record.azimuth_error_deg, 0.0, 1e-6) << r;
     EXPECT_NEAR(record.elevation_error_deg, 0.0, 1e-6) << r;
     EXPECT_NEAR(record.rotation_error_deg, 0.0, 1e-4) << r;
+  }
+}
+
+// A box (three different sides) predicted in another of its 24 labellings, its
+// dimensions permuted to match: with any_labelling it scores as the same box at
+// either metric scale; without, the IoU at the truth's height and the other
+// errors see a different box.
+TEST(CubeSymmetryTest, AnyLabellingOfABoxScoresAsTheSameBox) {
+  for (int r = 1; r < 24; ++r) {
+    CubeCase c(r, ObjectSymmetry::kNone, Eigen::Vector3d(0.3, 0.2, 0.1));
+    for (bool any : {false, true}) {
+      EvaluatorParams params;
+      params.any_labelling = any;
+      ObjectronEvaluator evaluator(params);
+      evaluator.addFrame({c.turned}, {c.truth}, c.camera, Eigen::Isometry3d::Identity());
+      const FrameRecord& record = evaluator.records().at(0);
+      const bool y_kept = std::abs(cubeRotations()[r](1, 1)) == 1.0;  // the turn leaves y (the height) as it is
+      if (any) {
+        EXPECT_NEAR(record.iou, 1.0, 1e-6) << r;
+        EXPECT_NEAR(record.corner_error_norm, 0.0, 1e-9) << r;
+        EXPECT_NEAR(record.rotation_error_deg, 0.0, 1e-4) << r;
+        EXPECT_NEAR(record.dimension_error_rel, 0.0, 1e-9) << r;
+      } else if (!y_kept) {
+        EXPECT_LT(record.iou, 0.9) << r;  // scaled by the annotated height, not the prediction's own
+        EXPECT_FALSE(record.dimension_error_rel < 0.2) << r;  // far off, or no match (NaN)
+      } else {
+        EXPECT_NEAR(record.iou, 1.0, 1e-6) << r;
+      }
+    }
   }
 }
 
@@ -483,7 +512,7 @@ TEST(CubeSymmetryTest, BestLabellingIsTheNearestAndKeepsAWrongBoxWrong) {
   const FrameRecord& record = evaluator.records().at(0);
   EXPECT_NEAR(record.rotation_error_deg, 20.0, 0.5);
   EXPECT_GT(record.corner_error_norm, 0.005);
-  const EvalGroundTruth best = bestCubeLabelling(c.turned.keypoints_px, c.truth, 640, 480);
+  const EvalGroundTruth best = bestCuboidLabelling(c.turned.keypoints_px, c.truth, 640, 480);
   EXPECT_TRUE(best.T_camera_object.linear().isApprox(
       c.truth.T_camera_object.linear() * cubeRotations()[7], 1e-9));
 }

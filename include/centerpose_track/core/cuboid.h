@@ -28,6 +28,18 @@ constexpr std::array<std::array<int, 3>, kNumKeypoints> kKeypointSigns = {{
 // labels (front <-> back) differ.
 constexpr int halfTurnAboutUpCorner(int i) { return i ^ 0b101; }
 
+// Corner index (0-based) that takes corner i's place when the labels turn a
+// quarter about up: the new corner (sx, sy, sz) is the old (sz, sy, -sx), and the
+// new x and z dimensions are the old z and x. A network trained on canonical
+// labels (front towards the camera) changes its labels so as the view passes
+// 45 degrees from a face. Two quarter turns are a half turn.
+constexpr int quarterTurnAboutUpCorner(int i) { return ((i & 1) << 2) | (i & 0b010) | (((i >> 2) & 1) ^ 1); }
+constexpr int turnAboutUpCorner(int i, int quarter_turns) {
+  return quarter_turns % 4 == 0 ? i : turnAboutUpCorner(quarterTurnAboutUpCorner(i), quarter_turns - 1);
+}
+static_assert(turnAboutUpCorner(3, 2) == halfTurnAboutUpCorner(3), "two quarter turns are a half turn");
+static_assert(turnAboutUpCorner(6, 4) == 6, "four quarter turns are none");
+
 // Corner index (0-based) that takes corner i's place in the mirror image
 // (x -> -x): the x bit of i flips. The training's flip augmentation and the
 // flip test (flip_test.h) relabel the corners with it.

@@ -51,6 +51,9 @@ struct CoreParams {
   // A matched detection closer to its track after a half turn about up (front
   // and back confused) is relabelled before the update (not in the paper).
   bool relabel_half_turn = true;
+  // Likewise a quarter turn (its x and z dimensions swapped): the labels of a
+  // network trained on canonical ones turn so as the camera goes round the box.
+  bool relabel_quarter_turn = true;
   // ... unless that many matched detections in a row needed it: then the track
   // was the one born with front and back swapped, and the track is turned
   // instead (its corner filter, corners and pose). 0: never.

@@ -153,7 +153,7 @@ struct EvalGroundTruth {
   Eigen::Vector3d dimensions_m{1, 1, 1};
   Keypoints2d keypoints_px{};
   // kCube: the corner error, viewpoint and rotation errors are those of the
-  // best of the cube's 24 labellings (bestCubeLabelling); the IoU is label-free.
+  // best of the cube's 24 labellings (bestCuboidLabelling); the IoU is label-free.
   ObjectSymmetry symmetry = ObjectSymmetry::kNone;
 };
 
@@ -162,14 +162,15 @@ struct EvalGroundTruth {
 const std::vector<Eigen::Matrix3d>& cubeRotations();
 
 // The truth with its object frame turned by R_old_new (one of cubeRotations()):
-// the same cube in space, its corners labelled from the turned frame.
-EvalGroundTruth relabelCube(const EvalGroundTruth& truth, const Eigen::Matrix3d& R_old_new);
+// the same cuboid in space, its corners labelled from the turned frame and its
+// dimensions permuted to the turned axes (a cube's stay as they are).
+EvalGroundTruth relabelCuboid(const EvalGroundTruth& truth, const Eigen::Matrix3d& R_old_new);
 
-// Of the 24 labellings of a cube, the one whose corners are nearest the
+// Of the 24 labellings of a cuboid, the one whose corners are nearest the
 // prediction's (least mean normalised 2D corner error, the quantity the network
 // predicts); ties keep the first.
-EvalGroundTruth bestCubeLabelling(const Keypoints2d& predicted_px, const EvalGroundTruth& truth,
-                                  int image_width_px, int image_height_px);
+EvalGroundTruth bestCuboidLabelling(const Keypoints2d& predicted_px, const EvalGroundTruth& truth,
+                                    int image_width_px, int image_height_px);
 
 // How a prediction of relative scale (height 1) is brought to metric scale
 // (SPEC section 7): with the matched truth's height, or with the ground plane
@@ -185,6 +186,10 @@ struct EvaluatorParams {
   double azimuth_threshold_deg = 15.0;
   double elevation_threshold_deg = 10.0;
   bool symmetric = false;   // bottle, cup: best IoU about the up axis
+  // Every truth scored in its labelling nearest the prediction, as kCube ones
+  // are (a box's labels are a convention: a model trained on canonical labels,
+  // training/centerpose_track_training/labelling.py, names them by the view).
+  bool any_labelling = false;
   int symmetric_steps = 100;
   int consistency_max_frame_gap = 5;
   double min_match_iou = 0.0;  // a match needs IoU above this
