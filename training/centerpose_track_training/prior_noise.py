@@ -38,11 +38,20 @@ class PriorNoiseParams:
     # turned 180 deg about the up axis (front and back confused). Its prior then
     # names every corner wrongly; the network must read the labels from the image.
     object_flip_prob: float = 0.0
+    # Likewise a quarter turn (either way): with canonical labels (labelling.py)
+    # the network names a box's corners by the view, while a track keeps the
+    # labels it was born with; past 45 degrees from its birth view the prior is
+    # a quarter turn off, and the corners must still come from the image.
+    object_quarter_turn_prob: float = 0.0
 
 
 # Corner channel j (corner j + 1, bits x y z) after 180 deg about the up axis:
 # x and z change sign, so the x and z bits flip.
 YAW_180_CHANNEL = [j ^ 0b101 for j in range(8)]
+# After a quarter turn: new (sx, sy, sz) is old (sz, sy, -sx) (cuboid.h's
+# quarterTurnAboutUpCorner); three quarter turns are the other way round.
+YAW_90_CHANNEL = [((j & 1) << 2) | (j & 0b010) | (((j >> 2) & 1) ^ 1) for j in range(8)]
+YAW_270_CHANNEL = [YAW_90_CHANNEL[YAW_90_CHANNEL[YAW_90_CHANNEL[j]]] for j in range(8)]
 
 
 def peak_from_noise(n, params=PriorNoiseParams()):
@@ -82,6 +91,8 @@ def simulate_prior_points(objects_input, input_size, rng, params=PriorNoiseParam
             corners = mid + scale * (corners - mid) + shift
         if params.object_flip_prob > 0 and rng.random() < params.object_flip_prob:
             corners = corners[YAW_180_CHANNEL]
+        if params.object_quarter_turn_prob > 0 and rng.random() < params.object_quarter_turn_prob:
+            corners = corners[YAW_90_CHANNEL if rng.random() < 0.5 else YAW_270_CHANNEL]
         lo = np.clip(corners.min(axis=0), 0.0, limit)
         hi = np.clip(corners.max(axis=0), 0.0, limit)
         box = hi - lo

@@ -77,6 +77,9 @@ def parse_args(argv=None):
                    help="std of a whole-object relative scale error of the prior")
     p.add_argument("--prior-flip", type=float, default=0.1,
                    help="probability that an object's prior corners are labelled as if turned 180 deg about up")
+    p.add_argument("--prior-quarter-turn", type=float, default=0.0,
+                   help="probability that an object's prior corners are labelled a quarter turn about up off "
+                        "(either way), as a canonical-label track's prior is once the view has turned")
     p.add_argument("--export-dir", default=os.path.join(REPO, "models"), help="where the ONNX + YAML go at the end")
     p.add_argument("--no-export", action="store_true")
     # Data generation (only when --data is missing or empty).
@@ -295,7 +298,8 @@ def train(a):
                               empty_prior_prob=a.empty_prior_prob, wide_prob=a.wide_prob, labels=a.labels,
                               prior=PriorNoiseParams(object_shift_sigma_box=a.prior_shift,
                                                      object_scale_sigma=a.prior_scale,
-                                                     object_flip_prob=a.prior_flip))
+                                                     object_flip_prob=a.prior_flip,
+                                                     object_quarter_turn_prob=a.prior_quarter_turn))
     loader = DataLoader(dataset, batch_size=a.batch_size, shuffle=True, num_workers=a.workers, drop_last=True,
                         generator=torch.Generator().manual_seed(a.seed))
     if len(loader) == 0:

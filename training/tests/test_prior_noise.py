@@ -97,6 +97,29 @@ class PriorNoiseTest(unittest.TestCase):
                 np.testing.assert_allclose(corners, true)
         self.assertAlmostEqual(flips / trials, 0.3, delta=0.025)
 
+    def test_object_quarter_turn_relabels_corners_either_way(self):
+        # Two quarter turns are the half turn; each way drawn about equally often.
+        self.assertEqual([P.YAW_90_CHANNEL[P.YAW_90_CHANNEL[j]] for j in range(8)], P.YAW_180_CHANNEL)
+        self.assertEqual([P.YAW_90_CHANNEL[P.YAW_270_CHANNEL[j]] for j in range(8)], list(range(8)))
+        params = P.PriorNoiseParams(centre_sigma_box=0.0, corner_sigma_box=0.0, centre_fn=0.0, centre_fp=0.0,
+                                    corner_fn=0.0, corner_fp=0.0, object_quarter_turn_prob=0.4)
+        rng = np.random.default_rng(6)
+        obj = dict(keypoints=np.array([[50, 50]] + [[20 + 7 * j, 30 + 3 * j * j] for j in range(8)], np.float64),
+                   visible_fraction=1.0)
+        true = obj["keypoints"][1:9]
+        counts, trials = {90: 0, 270: 0}, 4000
+        for _ in range(trials):
+            pts = P.simulate_prior_points([obj], 256, rng, params)
+            corners = np.array([p["xy"] for p in sorted(pts, key=lambda p: p["channel"]) if p["kind"] == "corner"])
+            if np.allclose(corners, true[P.YAW_90_CHANNEL]):
+                counts[90] += 1
+            elif np.allclose(corners, true[P.YAW_270_CHANNEL]):
+                counts[270] += 1
+            else:
+                np.testing.assert_allclose(corners, true)
+        self.assertAlmostEqual(counts[90] / trials, 0.2, delta=0.025)
+        self.assertAlmostEqual(counts[270] / trials, 0.2, delta=0.025)
+
     def test_peak_follows_noise_magnitude(self):
         for r in self.runs[:200]:
             for p in r:
