@@ -11,118 +11,12 @@
 #include <tuple>
 #include <vector>
 
-#include "centerpose_track/core/tracker.h"
+#include "tracker_simulation.h"
 
 using namespace centerpose_track;
+using namespace centerpose_track::tracker_simulation;
 
-namespace {
 
-CameraIntrinsics testCamera() { return CameraIntrinsics::pinhole(640, 480, 500, 320, 240); }
-// 0.8 network-input px per image px, the scale the pixel defaults were tuned at.
-const Letterbox kLetterbox(640, 480, 512);
-
-// Upright object (object y up = camera -y) seen slightly from above, turned by yaw.
-Eigen::Isometry3d uprightPose(const Eigen::Vector3d& t, double yaw) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = (Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()) *
-                Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()))
-                   .toRotationMatrix();
-  T.translation() = t;
-  return T;
-}
-
-struct SimObject {
-  int class_id = 0;
-  Eigen::Vector3d dims_rel{1, 1, 1};
-  std::function<Eigen::Isometry3d(int)> pose;
-  std::function<bool(int)> visible = [](int) { return true; };
-};
-
-struct Noise {
-  double corner_px = 1.5;
-  double tracking_px = 0.5;
-  double dims = 0.03;
-};
-
-// The corners of `T` and their 2D box, clipped to the image as the decoder's is.
-void projectBox(const CameraIntrinsics& cam, const Eigen::Isometry3d& T, const Eigen::Vector3d& dims,
-                CornerArray* corners, Eigen::Vector2d* center, Eigen::Vector4d* box) {
-  Keypoints2d kp;
-  projectCuboid(cam, T, dims, &kp);
-  Eigen::Vector2d lo = kp[1], hi = kp[1];
-  for (int i = 0; i < kNumCorners; ++i) {
-    (*corners)[i] = kp[i + 1];
-    lo = lo.cwiseMin(kp[i + 1]);
-    hi = hi.cwiseMax(kp[i + 1]);
-  }
-  const Eigen::Vector2d image_max(cam.width - 1, cam.height - 1);
-  lo = lo.cwiseMax(Eigen::Vector2d::Zero()).cwiseMin(image_max);
-  hi = hi.cwiseMax(Eigen::Vector2d::Zero()).cwiseMin(image_max);
-  *box << lo.x(), lo.y(), hi.x(), hi.y();
-  *center = 0.5 * (lo + hi);
-}
-
-Detection simulateDetection(const CameraIntrinsics& cam, const SimObject& object, int frame, const Noise& noise,
-                            bool with_tracking, std::mt19937& rng) {
-  std::normal_distribution<double> n01(0.0, 1.0);
-  auto jitter = [&](double s) { return Eigen::Vector2d(s * n01(rng), s * n01(rng)); };
-  Detection d;
-  d.class_id = object.class_id;
-  d.score = 0.9;
-  CornerArray truth;
-  Eigen::Vector2d center;
-  projectBox(cam, object.pose(frame), object.dims_rel, &truth, &center, &d.box_px);
-  for (int i = 0; i < kNumCorners; ++i) {
-    d.corner_px[i] = truth[i] + jitter(noise.corner_px);
-    d.corner_sigma_px[i] = Eigen::Vector2d::Constant(noise.corner_px);
-  }
-  d.center_px = center + jitter(noise.tracking_px);
-  d.dimensions_rel = object.dims_rel + Eigen::Vector3d(noise.dims * n01(rng), 0.0, noise.dims * n01(rng));
-  d.dimensions_sigma = Eigen::Vector3d::Constant(noise.dims);
-  d.has_uncertainty = true;
-  if (with_tracking) {
-    CornerArray previous;
-    Eigen::Vector2d previous_center;
-    Eigen::Vector4d previous_box;
-    projectBox(cam, object.pose(frame - 1), object.dims_rel, &previous, &previous_center, &previous_box);
-    d.has_tracking = true;
-    d.tracking_px = previous_center - center + jitter(noise.tracking_px);
-    for (int i = 0; i < kNumCorners; ++i) d.tracking_hp_px[i] = previous[i] - truth[i] + jitter(1.0);
-  }
-  return d;
-}
-
-bool trackIsFinite(const Track& t) {
-  bool ok = t.center_px.allFinite() && t.box_px.allFinite() && t.dimensions_rel.allFinite() &&
-            std::isfinite(t.score);
-  for (int i = 0; i < kNumCorners; ++i)
-    ok = ok && t.corner_px[i].allFinite() && t.corner_sigma_px[i].allFinite() && std::isfinite(t.corner_confidence[i]);
-  if (t.pose.valid)
-    ok = ok && t.pose.T_camera_object.matrix().allFinite() && t.pose.covariance.allFinite() &&
-         std::isfinite(t.pose.reprojection_error_px);
-  for (const auto& p : t.reprojected_px) ok = ok && p.allFinite();
-  return ok;
-}
-
-// Three objects over 300 frames: A and B cross each other in the image (boxes
-// overlapping, A in front), C is static and leaves twice: for 3 frames (at most
-// max_age) and for max_age + 6 frames.
-std::vector<SimObject> crossingScene(int max_age, int* long_gap_start, int* long_gap_end) {
-  std::vector<SimObject> objects(3);
-  objects[0].dims_rel = Eigen::Vector3d(0.8, 1.0, 0.6);
-  objects[0].pose = [](int f) { return uprightPose(Eigen::Vector3d(-2.0 + 4.0 * f / 300.0, 0.05, 5.0), 0.4 + 0.002 * f); };
-  objects[1].dims_rel = Eigen::Vector3d(1.2, 1.0, 0.9);
-  objects[1].pose = [](int f) { return uprightPose(Eigen::Vector3d(2.6 - 5.2 * f / 300.0, 0.45, 7.0), -0.3); };
-  objects[2].dims_rel = Eigen::Vector3d(0.5, 1.0, 0.5);
-  objects[2].pose = [](int) { return uprightPose(Eigen::Vector3d(-1.4, -0.9, 6.0), 0.8); };
-  *long_gap_start = 100;
-  *long_gap_end = 100 + max_age + 6;
-  const int a = *long_gap_start, b = *long_gap_end;
-  objects[2].visible = [a, b](int f) { return !(f >= a && f < b) && !(f >= 200 && f < 203); };
-  return objects;
-}
-
-}  // namespace
 
 // ---------------------------------------------------------------------------
 // Tracker
@@ -320,7 +214,9 @@ TEST(TrackerTest, AGoodTrackIsOutAtOnceAndAnUncertainOneStaysOut) {
         const std::vector<Track>& tracks = tracker.step({simulateDetection(cam, object, f, noise, true, rng)}, cam,
                                                         letterbox);
         ASSERT_EQ(tracks.size(), 1u);
-        if (sigma_input_px < 2.0) ASSERT_TRUE(tracks[0].pose.valid) << "frame " << f;
+        if (sigma_input_px < 2.0) {
+          ASSERT_TRUE(tracks[0].pose.valid) << "frame " << f;
+        }
         EXPECT_EQ(tracks[0].state, f < CoreParams().confirm_hits ? TrackState::kTentative : TrackState::kConfirmed);
         if (tracks[0].output) {
           ++frames_out;
@@ -388,167 +284,6 @@ TEST(TrackerTest, SolveDetectionRecoversTheDetectionsPose) {
   EXPECT_LT((pose.T_camera_object.translation() - object.pose(50).translation()).norm(), 1e-6);
 }
 
-namespace {
-
-// One box standing still 5 m ahead, and its projected corners.
-SimObject stillObject(const CameraIntrinsics& cam, CornerArray* truth) {
-  int a, b;
-  SimObject object = crossingScene(5, &a, &b)[0];
-  object.pose = [](int) { return uprightPose(Eigen::Vector3d(0.2, 0.1, 5.0), 0.5); };
-  Eigen::Vector2d c;
-  Eigen::Vector4d box;
-  projectBox(cam, object.pose(0), object.dims_rel, truth, &c, &box);
-  return object;
-}
-
-// The detection labelled as the same box turned half a turn about up.
-Detection halfTurned(const Detection& d) {
-  Detection t = d;
-  for (int i = 0; i < kNumCorners; ++i) {
-    t.corner_px[i] = d.corner_px[halfTurnAboutUpCorner(i)];
-    t.tracking_hp_px[i] = d.tracking_hp_px[halfTurnAboutUpCorner(i)];
-  }
-  return t;
-}
-
-// The detection labelled as the same box with its labels turned a quarter about
-// up (x and z dimensions swapped), as a network trained on canonical labels
-// names it once the view has passed 45 degrees.
-Detection quarterTurned(const Detection& d) {
-  Detection t = d;
-  for (int i = 0; i < kNumCorners; ++i) {
-    t.corner_px[i] = d.corner_px[quarterTurnAboutUpCorner(i)];
-    t.corner_sigma_px[i] = d.corner_sigma_px[quarterTurnAboutUpCorner(i)];
-    t.tracking_hp_px[i] = d.tracking_hp_px[quarterTurnAboutUpCorner(i)];
-  }
-  std::swap(t.dimensions_rel.x(), t.dimensions_rel.z());
-  return t;
-}
-
-}  // namespace
-
-// The corner maps against the cuboid's geometry: a quarter turn's corner sits
-// where the rotated box has it, with x and z dimensions swapped.
-TEST(CuboidTest, QuarterTurnRelabelsTheSameCorners) {
-  const CameraIntrinsics cam = testCamera();
-  const Eigen::Isometry3d T = uprightPose(Eigen::Vector3d(0.1, 0.0, 4.0), 0.3);
-  const Eigen::Vector3d dims(1.6, 1.0, 0.7);
-  Keypoints2d old_kp, new_kp;
-  projectCuboid(cam, T, dims, &old_kp);
-  // R_new = R_old G, G = the quarter turn (x, y, z)_new -> (z, y, -x)_old: new axes x = -old z, z = old x.
-  Eigen::Isometry3d T_new = T;
-  T_new.rotate(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()));
-  projectCuboid(cam, T_new, Eigen::Vector3d(dims.z(), dims.y(), dims.x()), &new_kp);
-  for (int i = 0; i < kNumCorners; ++i)
-    EXPECT_LT((new_kp[i + 1] - old_kp[quarterTurnAboutUpCorner(i) + 1]).norm(), 1e-9) << "corner " << i + 1;
-  for (int i = 0; i < kNumCorners; ++i) EXPECT_EQ(turnAboutUpCorner(i, 2), halfTurnAboutUpCorner(i));
-}
-
-// Every 3rd detection is labelled a quarter turn on (the same box in space).
-// With relabelling the track keeps its labels, corners and dimensions; without,
-// corners are averaged with their neighbours and width with depth.
-TEST(TrackerTest, QuarterTurnLabelledDetectionsAreRelabelledBeforeTheUpdate) {
-  const CameraIntrinsics cam = testCamera();
-  CornerArray truth;
-  SimObject object = stillObject(cam, &truth);
-  object.dims_rel = Eigen::Vector3d(1.6, 1.0, 0.7);
-  Eigen::Vector2d c;
-  Eigen::Vector4d box;
-  projectBox(cam, object.pose(0), object.dims_rel, &truth, &c, &box);
-  double rms_by_mode[2], width_by_mode[2];
-  for (bool relabel : {false, true}) {
-    CoreParams params;
-    params.relabel_quarter_turn = relabel;
-    Tracker tracker(params);
-    std::mt19937 rng(4);
-    double sq = 0.0;
-    int n = 0;
-    for (int f = 1; f <= 60; ++f) {
-      Detection d = simulateDetection(cam, object, f, Noise(), true, rng);
-      if (f % 3 == 0) d = quarterTurned(d);
-      const std::vector<Track>& tracks = tracker.step({d}, cam, kLetterbox);
-      ASSERT_EQ(tracks.size(), 1u);
-      if (f > 10)
-        for (int i = 0; i < kNumCorners; ++i, ++n) sq += (tracks[0].corner_px[i] - truth[i]).squaredNorm();
-      width_by_mode[relabel] = tracks[0].dimensions_rel.x();
-    }
-    rms_by_mode[relabel] = std::sqrt(sq / n);
-  }
-  EXPECT_LT(rms_by_mode[1], 1.5 * Noise().corner_px);
-  EXPECT_GT(rms_by_mode[0], 5.0 * rms_by_mode[1]);
-  EXPECT_NEAR(width_by_mode[1], 1.6, 0.05);
-  EXPECT_GT(std::abs(width_by_mode[0] - 1.6), 0.1);
-}
-
-// Every 4th detection names front and back the other way round (the same box
-// in space). With relabelling the track keeps its labels and its corners stay
-// on the box; without it each corner is pulled towards its opposite one.
-TEST(TrackerTest, HalfTurnLabelledDetectionsAreRelabelledBeforeTheUpdate) {
-  EXPECT_EQ(halfTurnAboutUpCorner(0), 5);  // corner 1 (---) <-> corner 6 (+-+)
-  EXPECT_EQ(halfTurnAboutUpCorner(2), 7);  // corner 3 (-+-) <-> corner 8 (+++)
-  const CameraIntrinsics cam = testCamera();
-  CornerArray truth;
-  const SimObject object = stillObject(cam, &truth);
-  double rms_by_mode[2];
-  for (bool relabel : {false, true}) {
-    CoreParams params;
-    params.relabel_half_turn = relabel;
-    Tracker tracker(params);
-    std::mt19937 rng(3);
-    double sq = 0.0;
-    int n = 0;
-    for (int f = 1; f <= 60; ++f) {
-      Detection d = simulateDetection(cam, object, f, Noise(), true, rng);
-      if (f % 4 == 0) d = halfTurned(d);
-      const std::vector<Track>& tracks = tracker.step({d}, cam, kLetterbox);
-      ASSERT_EQ(tracks.size(), 1u);
-      if (f > 10)
-        for (int i = 0; i < kNumCorners; ++i, ++n) sq += (tracks[0].corner_px[i] - truth[i]).squaredNorm();
-    }
-    rms_by_mode[relabel] = std::sqrt(sq / n);
-  }
-  EXPECT_LT(rms_by_mode[1], 1.5 * Noise().corner_px);
-  EXPECT_GT(rms_by_mode[0], 5.0 * rms_by_mode[1]);
-}
-
-// A track born from a detection with front and back swapped keeps that
-// labelling while single detections disagree, but turns once
-// half_turn_track_after detections in a row do; without the rule it stays
-// turned for good.
-TEST(TrackerTest, TrackBornHalfTurnedIsTurnedBackWhenDetectionsAgreeAgainstIt) {
-  const CameraIntrinsics cam = testCamera();
-  CornerArray truth;
-  const SimObject object = stillObject(cam, &truth);
-  auto labelledAsTruth = [&](const Track& track) {
-    double straight = 0.0, swapped = 0.0;
-    for (int i = 0; i < kNumCorners; ++i) {
-      straight += (track.corner_px[i] - truth[i]).squaredNorm();
-      swapped += (track.corner_px[i] - truth[halfTurnAboutUpCorner(i)]).squaredNorm();
-    }
-    return straight < swapped;
-  };
-  for (int after : {0, 3}) {
-    CoreParams params;
-    params.half_turn_track_after = after;
-    Tracker tracker(params);
-    std::mt19937 rng(5);
-    int id = -1;
-    for (int f = 1; f <= 12; ++f) {
-      Detection d = simulateDetection(cam, object, f, Noise(), true, rng);
-      // Frames 1 (the birth), 3 and 9 come turned; the others not.
-      if (f == 1 || f == 3 || f == 9) d = halfTurned(d);
-      const std::vector<Track>& tracks = tracker.step({d}, cam, kLetterbox);
-      ASSERT_EQ(tracks.size(), 1u);
-      if (f == 1) id = tracks[0].id;
-      EXPECT_EQ(tracks[0].id, id);
-      // Frames 4, 5 and 6 disagree with the track in a row (frame 2 alone
-      // does not count): with after = 3 the track turns at frame 6 and keeps
-      // to the truth from then on, frame 9 being relabelled.
-      const bool expect_truth = after == 3 && f >= 6;
-      EXPECT_EQ(labelledAsTruth(tracks[0]), expect_truth) << "after " << after << " frame " << f;
-    }
-  }
-}
 
 TEST(BoxConfidenceTest, TheLogisticModelOfItsInputs) {
   const Eigen::Vector3d dims(0.5, 1.0, 2.0);
