@@ -145,6 +145,11 @@ int ModelDescription::inputChannels(const std::string& input_name) {
   return 0;
 }
 
+CoreParams paramsForCornerLabels(CoreParams params, CornerLabels labels) {
+  if (labels == CornerLabels::kCanonical) params.half_turn_track_after = 0;
+  return params;
+}
+
 std::string validateModelDescription(const ModelDescription& d) {
   if (d.name.empty()) return "'name' is empty";
   if (d.output_stride <= 0) return "'output_stride' must be > 0, found " + std::to_string(d.output_stride);
@@ -259,6 +264,12 @@ bool loadModelDescription(const std::string& path, ModelDescription* description
   d.outputs = read.heads("outputs");
   if (read.has("front_model")) d.front_model = read.text("front_model");
   if (read.has("sparse_heads")) d.sparse_heads = read.names("sparse_heads");
+  if (read.has("corner_labels")) {
+    const std::string labels = read.text("corner_labels");
+    if (labels != "annotated" && labels != "canonical")
+      return fail("'corner_labels' is annotated or canonical, found '" + labels + "'");
+    d.corner_labels = labels == "canonical" ? CornerLabels::kCanonical : CornerLabels::kAnnotated;
+  }
   if (!read.problem().empty()) return fail(read.problem());
 
   if (architecture == "centerpose_track") {

@@ -47,7 +47,9 @@ std::unique_ptr<Pipeline> Pipeline::create(const PipelineConfig& config, std::st
     if (error) *error = why;
     return nullptr;
   }
-  auto impl = std::make_unique<Impl>(config);
+  PipelineConfig adapted = config;
+  adapted.core = paramsForCornerLabels(config.core, network->description().corner_labels);
+  auto impl = std::make_unique<Impl>(adapted);
   impl->model_name = network->description().name;
   const int num_classes = std::max(1, network->description().channels(head::kHm));
   const std::string& category = network->description().category;

@@ -84,6 +84,25 @@ TEST(ModelDescriptionTest, ReadsTheTrackingFixture) {
   EXPECT_EQ(d.outputs.back().first, "scale_uncertainty");
   EXPECT_EQ(d.channels("tracking_hp"), 16);
   EXPECT_EQ(d.channels("nope"), 0);
+  EXPECT_EQ(d.corner_labels, CornerLabels::kAnnotated);  // no key: as annotated
+}
+
+// 'corner_labels: canonical' is read, and it keeps the tracker from turning
+// tracks to agree with their detections (and nothing else).
+TEST(ModelDescriptionTest, CanonicalCornerLabelsStopTheTrackTurning) {
+  const std::string path =
+      writeTemp("canonical.yaml", mutated("tiny_cpt", "channel_order", "channel_order: bgr\ncorner_labels: canonical"));
+  ModelDescription d;
+  std::string error;
+  ASSERT_TRUE(loadModelDescription(path, &d, &error)) << error;
+  EXPECT_EQ(d.corner_labels, CornerLabels::kCanonical);
+  CoreParams params;
+  ASSERT_GT(params.half_turn_track_after, 0);
+  const CoreParams canonical = paramsForCornerLabels(params, CornerLabels::kCanonical);
+  EXPECT_EQ(canonical.half_turn_track_after, 0);
+  EXPECT_TRUE(canonical.relabel_half_turn && canonical.relabel_quarter_turn);
+  EXPECT_EQ(paramsForCornerLabels(params, CornerLabels::kAnnotated).half_turn_track_after,
+            params.half_turn_track_after);
 }
 
 TEST(ModelDescriptionTest, ReadsANonSquareInput) {
@@ -161,6 +180,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadDescription{"short_mean", "mean", "mean: [0.4, 0.4]", "'mean' must be a list of 3 numbers"},
         BadDescription{"bad_order", "channel_order", "channel_order: bgra", "unknown channel_order 'bgra'"},
         BadDescription{"bad_activated", "heatmaps_activated", "heatmaps_activated: 2", "must be 0 or 1"},
+        BadDescription{"bad_corner_labels", "channel_order", "channel_order: bgr\ncorner_labels: upright",
+                       "'corner_labels' is annotated or canonical, found 'upright'"},
         BadDescription{"string_size", "input_size", "input_size: big", "'input_size' must be an integer"},
         BadDescription{"size_and_width", "input_size", "input_size: 64\ninput_width: 64",
                        "either 'input_size' (a square input) or 'input_width' and 'input_height'"},

@@ -229,12 +229,15 @@ def front_parity_check(net, front_path, input_size, seed=0, threads=2):
     return diffs
 
 
-def description_yaml(name, category, input_size, head_channels, preset="", front_model=None, sparse_heads=()):
+def description_yaml(name, category, input_size, head_channels, preset="", front_model=None, sparse_heads=(),
+                     corner_labels="as-rendered"):
     """The model description read by the C++ loadModelDescription (model_description.h;
     format in docs/model_description.md). The ONNX file is <stem>.onnx beside <stem>.yaml.
     input_size: a square side (written as input_size) or (width, height).
     front_model: the front graph's file name, written with sparse_heads (its
-    initializers' head order) after outputs; None writes neither key."""
+    initializers' head order) after outputs; None writes neither key.
+    corner_labels: the training targets' labels (data.LABELS); "canonical" writes
+    'corner_labels: canonical', the other leaves the key out (annotated)."""
     width, height = input_width_height(input_size)
     size_lines = ([f"input_size: {width}"] if width == height
                   else [f"input_width: {width}", f"input_height: {height}"])
@@ -259,6 +262,8 @@ def description_yaml(name, category, input_size, head_channels, preset="", front
     ]
     if front_model is not None:
         lines += [f"front_model: {front_model}", "sparse_heads: [" + ", ".join(sparse_heads) + "]"]
+    if corner_labels == "canonical":
+        lines.append("corner_labels: canonical")
     lines.append("")
     return "\n".join(lines)
 
@@ -269,7 +274,7 @@ def print_parity(title, diffs):
 
 
 def export_model(net, out_dir, name, category, input_size, opset=None, check=True, threads=2,
-                 front=True):
+                 front=True, corner_labels="as-rendered"):
     """Writes <out_dir>/<name>.onnx, <out_dir>/<name>.yaml and, with front,
     <out_dir>/<name>_front.onnx; returns the parity dict (front graph keys
     front:* / sparse:* merged in) or None."""
@@ -282,7 +287,8 @@ def export_model(net, out_dir, name, category, input_size, opset=None, check=Tru
     with open(os.path.join(out_dir, name + ".yaml"), "w") as f:
         f.write(description_yaml(name, category, input_size, net.head_channels,
                                  net.preset if isinstance(net.preset, str) else "custom",
-                                 os.path.basename(front_path) if front else None, sparse_head_names(net)))
+                                 os.path.basename(front_path) if front else None, sparse_head_names(net),
+                                 corner_labels))
     if not check:
         return None
     diffs = parity_check(net, onnx_path, input_size, threads=threads)
@@ -325,7 +331,7 @@ def main(argv=None):
     if input_size[0] % M.DEEPEST_STRIDE or input_size[1] % M.DEEPEST_STRIDE:
         raise SystemExit(f"input width and height must be multiples of {M.DEEPEST_STRIDE}, got {input_size}")
     diffs = export_model(net, a.out_dir, name, args.get("category", "box"), input_size, a.opset,
-                         threads=a.threads, front=not a.no_front)
+                         threads=a.threads, front=not a.no_front, corner_labels=args.get("labels", "as-rendered"))
     if max(diffs.values()) > 1e-4:
         raise SystemExit("parity check failed (> 1e-4)")
 

@@ -378,7 +378,8 @@ def train(a):
               flush=True)
         return 128 + stop["signal"], net
     if not a.no_export:
-        diffs = E.export_model(net.eval(), a.export_dir, a.name, a.category, input_px, threads=a.threads)
+        diffs = E.export_model(net.eval(), a.export_dir, a.name, a.category, input_px, threads=a.threads,
+                               corner_labels=a.labels)
         if max(diffs.values()) > 1e-4:
             print("WARNING: torch vs cv2.dnn parity above 1e-4", flush=True)
             return 1, net

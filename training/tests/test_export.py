@@ -203,6 +203,16 @@ class ExportTest(unittest.TestCase):
         self.assertTrue(sparse.isSeq())
         self.assertEqual([sparse.at(i).string() for i in range(sparse.size())], SPARSE_HEADS)
 
+    def test_description_yaml_says_canonical_corner_labels(self):
+        # Canonical labels are written; the renderer's (the default) leave the key out.
+        for labels, expected in (("canonical", "canonical"), ("as-rendered", None)):
+            path = os.path.join(self.tmp.name, f"labels_{labels}.yaml")
+            with open(path, "w") as f:
+                f.write(E.description_yaml("x", "box", 64, M.HEADS, corner_labels=labels))
+            fs = cv2.FileStorage(path, cv2.FILE_STORAGE_READ)  # kept: a node needs its storage
+            node = fs.getNode("corner_labels")
+            self.assertEqual(None if node.empty() else node.string(), expected)
+
     def test_description_yaml_reads_in_filestorage(self):
         fs = cv2.FileStorage(os.path.join(self.tmp.name, "tiny_test.yaml"), cv2.FILE_STORAGE_READ)
         self.assertTrue(fs.isOpened())

@@ -9,6 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include "centerpose_track/core/params.h"
+
 namespace centerpose_track {
 
 enum class Architecture {
@@ -23,6 +25,11 @@ constexpr const char* kPreImg = "pre_img";       // 3 x H x W, previous normalis
 constexpr const char* kPreHm = "pre_hm";         // 1 x H x W, 0..1 prior centres
 constexpr const char* kPreHmHp = "pre_hm_hp";    // 8 x H x W, 0..1 prior corners
 }  // namespace input
+
+// How a model names a box's corners (docs/model_description.md): as annotated
+// (the renderer's object frame), or canonically, by the view (y up, the face
+// towards the camera the front; training/centerpose_track_training/labelling.py).
+enum class CornerLabels { kAnnotated, kCanonical };
 
 struct ModelDescription {
   std::string name;
@@ -45,6 +52,7 @@ struct ModelDescription {
   // which are then evaluated only at the cells the decoder reads (sparse_heads.h).
   std::string front_model;                // file name, relative to the description
   std::vector<std::string> sparse_heads;  // in the order of the weights' rows
+  CornerLabels corner_labels = CornerLabels::kAnnotated;  // 'corner_labels: canonical'
 
   bool hasSparseHeads() const { return !front_model.empty() && !sparse_heads.empty(); }
 
@@ -56,6 +64,13 @@ struct ModelDescription {
   // Channels every input must have (image 3, pre_img 3, pre_hm 1, pre_hm_hp 8), 0 if unknown.
   static int inputChannels(const std::string& input_name);
 };
+
+// The core parameters as a model's corner labels need them. Canonical labels
+// name the front by the view, so a detection a half turn from its track means
+// the camera went round the box, not that the track was born turned: the track
+// is never turned to agree (half_turn_track_after = 0); detections are still
+// relabelled to the track's labels, so its frame stays on the box.
+CoreParams paramsForCornerLabels(CoreParams params, CornerLabels labels);
 
 // Checks every rule of docs/model_description.md. Returns "" when valid, else the
 // first problem in words (no file name: the caller adds it).

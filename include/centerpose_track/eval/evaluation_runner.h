@@ -101,6 +101,8 @@ class EvalNetwork {
   // Whether the prior heatmaps can change the output.
   virtual bool usesPrior() const = 0;
   virtual std::string describe() const = 0;
+  // How the model names a box's corners (the simulated network: as annotated).
+  virtual CornerLabels cornerLabels() const { return CornerLabels::kAnnotated; }
   // Preprocess / forward / copy times of the last infer() (zeros when simulated).
   virtual InferenceStats lastStats() const { return {}; }
 };
