@@ -146,7 +146,10 @@ int ModelDescription::inputChannels(const std::string& input_name) {
 }
 
 CoreParams paramsForCornerLabels(CoreParams params, CornerLabels labels) {
-  if (labels == CornerLabels::kCanonical) params.half_turn_track_after = 0;
+  if (labels == CornerLabels::kCanonical) {
+    params.half_turn_track_after = 0;
+    params.relabel_quarter_turn = true;
+  }
   return params;
 }
 

@@ -101,8 +101,10 @@ TEST(ModelDescriptionTest, CanonicalCornerLabelsStopTheTrackTurning) {
   const CoreParams canonical = paramsForCornerLabels(params, CornerLabels::kCanonical);
   EXPECT_EQ(canonical.half_turn_track_after, 0);
   EXPECT_TRUE(canonical.relabel_half_turn && canonical.relabel_quarter_turn);
-  EXPECT_EQ(paramsForCornerLabels(params, CornerLabels::kAnnotated).half_turn_track_after,
-            params.half_turn_track_after);
+  EXPECT_FALSE(params.relabel_quarter_turn);  // annotated labels: only noise would turn them
+  const CoreParams annotated = paramsForCornerLabels(params, CornerLabels::kAnnotated);
+  EXPECT_EQ(annotated.half_turn_track_after, params.half_turn_track_after);
+  EXPECT_FALSE(annotated.relabel_quarter_turn);
 }
 
 TEST(ModelDescriptionTest, ReadsANonSquareInput) {

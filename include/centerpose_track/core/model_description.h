@@ -68,8 +68,9 @@ struct ModelDescription {
 // The core parameters as a model's corner labels need them. Canonical labels
 // name the front by the view, so a detection a half turn from its track means
 // the camera went round the box, not that the track was born turned: the track
-// is never turned to agree (half_turn_track_after = 0); detections are still
-// relabelled to the track's labels, so its frame stays on the box.
+// is never turned to agree (half_turn_track_after = 0); detections are
+// relabelled to the track's labels, a quarter turn too (relabel_quarter_turn),
+// so its frame stays on the box.
 CoreParams paramsForCornerLabels(CoreParams params, CornerLabels labels);
 
 // Checks every rule of docs/model_description.md. Returns "" when valid, else the

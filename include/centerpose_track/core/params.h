@@ -53,7 +53,9 @@ struct CoreParams {
   bool relabel_half_turn = true;
   // Likewise a quarter turn (its x and z dimensions swapped): the labels of a
   // network trained on canonical ones turn so as the camera goes round the box.
-  bool relabel_quarter_turn = true;
+  // Off for annotated labels, where only noise triggers it (0.008 AP@0.5 lost on
+  // the 48 held-out renders); a canonical model turns it on (paramsForCornerLabels).
+  bool relabel_quarter_turn = false;
   // ... unless that many matched detections in a row needed it: then the track
   // was the one born with front and back swapped, and the track is turned
   // instead (its corner filter, corners and pose). 0: never.
