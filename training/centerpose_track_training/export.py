@@ -191,9 +191,17 @@ def cv2_forward(onnx_path, inputs, output_names, threads=2):
     return dict(zip(output_names, outs)), net
 
 
+def parity_error(got, ref):
+    """Max abs difference, relative to the reference's largest magnitude where
+    that exceeds 1: float32 rounding grows with the values, so a head in cells
+    (wh: sizes up to ~50) meets the same bound as a head of probabilities."""
+    ref = np.asarray(ref, dtype=np.float64)
+    return float(np.abs(np.asarray(got, dtype=np.float64) - ref).max() / max(1.0, float(np.abs(ref).max())))
+
+
 def parity_check(net, onnx_path, input_size, seed=0, threads=2):
-    """Max abs difference of every head between torch (the unfused heads, as
-    trained) and cv2.dnn on one random input."""
+    """parity_error of every head between torch (the unfused heads, as trained)
+    and cv2.dnn on one random input."""
     wrapper = M.ExportWrapper(net).eval()
     g = torch.Generator().manual_seed(seed)
     inputs = M.example_inputs(input_size, generator=g)
@@ -201,11 +209,11 @@ def parity_check(net, onnx_path, input_size, seed=0, threads=2):
         ref = dict(zip(wrapper.names, wrapper(*inputs)))
     feeds = {n: t.numpy().astype(np.float32) for n, t in zip(M.INPUT_NAMES, inputs)}
     got, _ = cv2_forward(onnx_path, feeds, wrapper.names, threads)
-    return {n: float(np.abs(got[n] - ref[n].numpy()).max()) for n in wrapper.names}
+    return {n: parity_error(got[n], ref[n].numpy()) for n in wrapper.names}
 
 
 def front_parity_check(net, front_path, input_size, seed=0, threads=2):
-    """Max abs differences, torch (unfused heads) vs the front graph: its outputs
+    """parity_error, torch (unfused heads) vs the front graph: its outputs
     in cv2.dnn (front:<output>) and the sparse heads evaluated from its stored
     initializers on its cv2 features at parity_cells (sparse:<head>)."""
     g = torch.Generator().manual_seed(seed)
@@ -217,7 +225,7 @@ def front_parity_check(net, front_path, input_size, seed=0, threads=2):
     feeds = {n: t.numpy().astype(np.float32) for n, t in zip(M.INPUT_NAMES, inputs)}
     names = FrontWrapper(net).names
     got, _ = cv2_forward(front_path, feeds, names, threads)
-    diffs = {f"front:{n}": float(np.abs(got[n] - ref[n]).max()) for n in names}
+    diffs = {f"front:{n}": parity_error(got[n], ref[n]) for n in names}
     features = got[FRONT_FEATURES][0]
     cells = parity_cells(*features.shape[1:], seed=seed)
     heads = {n: net.head_channels[n] for n in sparse_head_names(net)}
@@ -225,7 +233,7 @@ def front_parity_check(net, front_path, input_size, seed=0, threads=2):
     ys, xs = (np.array(v) for v in zip(*cells))
     for n in heads:
         at_cells = ref[n][0][:, ys, xs].T  # N x c_k
-        diffs[f"sparse:{n}"] = float(np.abs(sparse[n] - at_cells).max())
+        diffs[f"sparse:{n}"] = parity_error(sparse[n], at_cells)
     return diffs
 
 
@@ -269,7 +277,7 @@ def description_yaml(name, category, input_size, head_channels, preset="", front
 
 
 def print_parity(title, diffs):
-    print(f"{title}: max abs diff {max(diffs.values()):.3g} "
+    print(f"{title}: max diff (relative above 1) {max(diffs.values()):.3g} "
           + " ".join(f"{k}={v:.2g}" for k, v in diffs.items()))
 
 
@@ -333,7 +341,7 @@ def main(argv=None):
     diffs = export_model(net, a.out_dir, name, args.get("category", "box"), input_size, a.opset,
                          threads=a.threads, front=not a.no_front, corner_labels=args.get("labels", "as-rendered"))
     if max(diffs.values()) > 1e-4:
-        raise SystemExit("parity check failed (> 1e-4)")
+        raise SystemExit("parity check failed (> 1e-4 of max(1, |value|))")
 
 
 if __name__ == "__main__":

@@ -381,7 +381,7 @@ def train(a):
         diffs = E.export_model(net.eval(), a.export_dir, a.name, a.category, input_px, threads=a.threads,
                                corner_labels=a.labels)
         if max(diffs.values()) > 1e-4:
-            print("WARNING: torch vs cv2.dnn parity above 1e-4", flush=True)
+            print("WARNING: torch vs cv2.dnn parity above 1e-4 of max(1, |value|)", flush=True)
             return 1, net
         print(f"exported {os.path.join(a.export_dir, a.name)}.onnx / .yaml", flush=True)
     return 0, net

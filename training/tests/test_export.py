@@ -81,6 +81,14 @@ class ExportTest(unittest.TestCase):
         self.assertEqual(set(self.diffs), expected)
         self.assertLessEqual(max(self.diffs.values()), 1e-4)
 
+    def test_parity_error_is_relative_above_one(self):
+        # Absolute for values within [-1, 1], relative to the largest magnitude
+        # above: a 1e-6 relative rounding of sizes near 50 passes, 1e-3 does not.
+        self.assertAlmostEqual(E.parity_error([0.5, 0.2], [0.5, 0.3]), 0.1)
+        self.assertAlmostEqual(E.parity_error([50.0, 1.0], [50.006, 1.0]), 0.006 / 50.006)
+        self.assertLess(E.parity_error(np.float32([48.0001]), [48.0]), 1e-4)
+        self.assertGreater(E.parity_error([48.05], [48.0]), 1e-4)
+
     def test_fused_heads_compute_the_same_function(self):
         # The export fuses the eleven heads into one 3x3 conv and one grouped 1x1
         # conv; torch, fused against unfused, on a random input.
