@@ -7,6 +7,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 from centerpose_track_training import prior_noise as P  # noqa: E402
+from centerpose_track_training import labelling  # noqa: E402
 
 
 def square_object(x0, y0, size):
@@ -96,6 +97,14 @@ class PriorNoiseTest(unittest.TestCase):
             else:
                 np.testing.assert_allclose(corners, true)
         self.assertAlmostEqual(flips / trials, 0.3, delta=0.025)
+
+    def test_yaw_channels_are_the_labelling_modules_turns(self):
+        # One convention: the channel maps are labelling.corner_permutation of
+        # the turns about the object's y (R_new = R_old G) by +90, -90, 180 deg.
+        for degrees, channels in ((90, P.YAW_90_CHANNEL), (-90, P.YAW_270_CHANNEL), (180, P.YAW_180_CHANNEL)):
+            a = np.radians(degrees)
+            G = np.rint([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+            self.assertEqual((labelling.corner_permutation(G)[1:] - 1).tolist(), list(channels), degrees)
 
     def test_object_quarter_turn_relabels_corners_either_way(self):
         # Two quarter turns are the half turn; each way drawn about equally often.
