@@ -148,7 +148,7 @@ class SequenceDataset(Dataset):
 
     def __init__(self, roots, input_size=256, augment=True, max_frame_gap=3, prior=PriorNoiseParams(),
                  scale_range=0.15, shift_frac=0.1, flip_prob=0.5, colour=0.2, empty_prior_prob=0.35, seed=0,
-                 wide_prob=0.0, labels="canonical"):
+                 wide_prob=0.0, labels="canonical", negatives=None, negative_prob=0.0):
         roots = [roots] if isinstance(roots, str) else list(roots)
         self.sequences = [load_sequence(f) for r in roots for f in list_sequences(r)]
         if not self.sequences:
@@ -158,6 +158,11 @@ class SequenceDataset(Dataset):
         self.scale_range, self.shift_frac, self.flip_prob, self.colour = scale_range, shift_frac, flip_prob, colour
         self.empty_prior_prob = empty_prior_prob
         self.wide_prob = wide_prob
+        # negatives: a negatives.PhotoCollage; that share of the samples is one of
+        # its real-photo frames (no box) in place of the drawn frame pair.
+        self.negatives, self.negative_prob = negatives, negative_prob
+        if negative_prob > 0 and negatives is None:
+            raise ValueError("negative_prob > 0 needs negatives (a PhotoCollage)")
         if labels not in LABELS:
             raise ValueError(f"labels {labels!r}: one of {', '.join(LABELS)}")
         self.labels = labels
@@ -182,14 +187,19 @@ class SequenceDataset(Dataset):
         # 1. Previous frame k with |k - t| < max_frame_gap (k may equal t or be later).
         g = self.max_frame_gap - 1
         k = int(rng.integers(max(0, t - g), min(n - 1, t + g) + 1))
-        image, pre = self._image(seq, t), self._image(seq, k)
-        h, w = image.shape[:2]
         s = self.input_size
-        # 1a. Labels: frame t's canonical labelling for both frames, so that the
-        # tracking offsets and the prior join each corner to itself.
-        relabelling = canonical_labelling(seq, t) if self.labels == "canonical" else None
-        objs = frame_objects(seq, t, self.categories, relabelling)
-        prev_objs = frame_objects(seq, k, self.categories, relabelling)
+        if self.negative_prob > 0 and rng.random() < self.negative_prob:
+            # 1'. A real-photo frame pair of the sequence's size, with no box (negatives.py).
+            image, pre = self.negatives.frame_pair(rng, seq["image_width"], seq["image_height"])
+            objs, prev_objs = [], []
+        else:
+            image, pre = self._image(seq, t), self._image(seq, k)
+            # 1a. Labels: frame t's canonical labelling for both frames, so that the
+            # tracking offsets and the prior join each corner to itself.
+            relabelling = canonical_labelling(seq, t) if self.labels == "canonical" else None
+            objs = frame_objects(seq, t, self.categories, relabelling)
+            prev_objs = frame_objects(seq, k, self.categories, relabelling)
+        h, w = image.shape[:2]
         # 1b. A wide camera from a 4:3 frame: a band of rows (aspect 1.5-1.9), so
         # that training sees a 16:9 frame's letterbox bars above and below.
         if self.augment and self.wide_prob > 0 and rng.random() < self.wide_prob:

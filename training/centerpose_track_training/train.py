@@ -17,6 +17,7 @@ from . import export as E
 from . import losses as L
 from . import model as M
 from .data import LABELS, SequenceDataset, list_sequences
+from .negatives import PhotoCollage
 from .prior_noise import PriorNoiseParams
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
@@ -65,6 +66,11 @@ def parse_args(argv=None):
     p.add_argument("--wide-prob", type=float, default=0.0,
                    help="share of samples cut to a wide band (aspect 1.5-1.9) of their 4:3 frame, so that a "
                         "16:9 camera's letterbox is seen in training (default 0: off)")
+    p.add_argument("--negative-photos", nargs="*", default=[], metavar="DIR",
+                   help="folders of real photographs (e.g. data/photos/scene data/photos/object) for negative "
+                        "samples: collages with no box (negatives.py)")
+    p.add_argument("--negative-prob", type=float, default=0.0,
+                   help="share of samples replaced by a real-photo negative (needs --negative-photos)")
     p.add_argument("--labels", choices=LABELS, default=None,
                    help="corner labels of the targets: canonical (y up, front to the camera; training/"
                         "centerpose_track_training/labelling.py) or as-rendered. Default: canonical for a new "
@@ -103,6 +109,8 @@ def parse_args(argv=None):
     a.kld_b = parse_term_values(p, "--kld-b", a.kld_b_terms, ("hps", "scale"))
     if any(v <= 0 for v in a.kld_b.values()):
         p.error("--kld-b: b must be positive")
+    if a.negative_prob > 0 and not a.negative_photos:
+        p.error("--negative-prob needs --negative-photos")
     return a
 
 
@@ -294,8 +302,10 @@ def train(a):
         if not list_sequences(extra):
             raise FileNotFoundError(f"--extra-data {extra}: no sequence folders (annotation.json) there")
     a.labels = run_labels(a.labels, ckpt_path)
+    negatives = PhotoCollage(a.negative_photos) if a.negative_prob > 0 else None
     dataset = SequenceDataset([a.data] + list(a.extra_data), input_px, augment=not a.no_augment, seed=a.seed,
                               empty_prior_prob=a.empty_prior_prob, wide_prob=a.wide_prob, labels=a.labels,
+                              negatives=negatives, negative_prob=a.negative_prob,
                               prior=PriorNoiseParams(object_shift_sigma_box=a.prior_shift,
                                                      object_scale_sigma=a.prior_scale,
                                                      object_flip_prob=a.prior_flip,
