@@ -120,11 +120,13 @@ core:
   # logit(c) = w_score logit(score) + w_shape log(shape std / value) + w_fit log(PnP error / box
   # diagonal) + w_hits log(matched frames) + bias, fitted by scripts/fit_confidence.py on tuning
   # scenes (models/README.md). w_score 1 and the others 0: the detection score alone.
-  confidence_w_score: 0.553
-  confidence_w_shape: -2.602
-  confidence_w_fit: -1.155
-  confidence_w_hits: -1.029
-  confidence_bias: -7.602
+  # The model description's confidence_weights (fitted for that network) apply
+  # unless one of these is set; without either, the first model's fit below.
+  # confidence_w_score: 0.553
+  # confidence_w_shape: -2.602
+  # confidence_w_fit: -1.155
+  # confidence_w_hits: -1.029
+  # confidence_bias: -7.602
   # PnP (SPEC 3)
   pnp_min_corners: 4           # fewer valid corners: no pose
   pnp_epnp_below: 6            # EPnP start below this many corners

@@ -93,9 +93,10 @@ def main():
     a = p.parse_args()
     rows = read_rows(a.csv, a.method)
     weights, bias = fit_logistic(features(rows), true_positives(rows).astype(float))
-    print("confidence weights (evaluate --confidence-weights, core parameters confidence_w_*):")
+    print("confidence weights (the model description's confidence_weights; evaluate --confidence-weights):")
     print("  " + ", ".join(f"{n} {w:.3f}" for n, w in zip(FEATURES, weights)) + f", bias {bias:.3f}")
     print("  --confidence-weights " + ",".join(f"{w:.3f}" for w in (*weights, bias)))
+    print("  model description line: confidence_weights: [" + ", ".join(f"{w:.3f}" for w in (*weights, bias)) + "]")
     report(a.csv, rows, a.ground_truths, weights, bias)
     for spec in a.check:
         path, _, count = spec.rpartition(":")

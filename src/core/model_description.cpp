@@ -95,6 +95,18 @@ class Reader {
     }
     return v;
   }
+  std::vector<double> numbers(const char* key, size_t count) {
+    std::vector<double> v;
+    cv::FileNode node = need(key);
+    if (node.empty()) return v;
+    const std::string why = std::string("'") + key + "' must be a list of " + std::to_string(count) + " numbers";
+    if (!node.isSeq() || node.size() != count) return setProblem(why), v;
+    for (const cv::FileNode& item : node) {
+      if ((!item.isInt() && !item.isReal()) || !std::isfinite(double(item))) return setProblem(why), v;
+      v.push_back(double(item));
+    }
+    return v;
+  }
   std::vector<std::string> names(const char* key) {
     std::vector<std::string> out;
     cv::FileNode node = need(key);
@@ -145,11 +157,13 @@ int ModelDescription::inputChannels(const std::string& input_name) {
   return 0;
 }
 
-CoreParams paramsForCornerLabels(CoreParams params, CornerLabels labels) {
-  if (labels == CornerLabels::kCanonical) {
+CoreParams paramsForModel(CoreParams params, const ModelDescription& description) {
+  if (description.corner_labels == CornerLabels::kCanonical) {
     params.half_turn_track_after = 0;
     params.relabel_quarter_turn = true;
   }
+  if (params.confidence_from_model && description.confidence_weights)
+    params.confidence = *description.confidence_weights;
   return params;
 }
 
@@ -272,6 +286,10 @@ bool loadModelDescription(const std::string& path, ModelDescription* description
     if (labels != "annotated" && labels != "canonical")
       return fail("'corner_labels' is annotated or canonical, found '" + labels + "'");
     d.corner_labels = labels == "canonical" ? CornerLabels::kCanonical : CornerLabels::kAnnotated;
+  }
+  if (read.has("confidence_weights")) {
+    const std::vector<double> w = read.numbers("confidence_weights", 5);  // score, shape, fit, hits, bias
+    if (w.size() == 5) d.confidence_weights = ConfidenceWeights{w[0], w[1], w[2], w[3], w[4]};
   }
   if (!read.problem().empty()) return fail(read.problem());
 

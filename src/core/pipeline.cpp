@@ -48,7 +48,7 @@ std::unique_ptr<Pipeline> Pipeline::create(const PipelineConfig& config, std::st
     return nullptr;
   }
   PipelineConfig adapted = config;
-  adapted.core = paramsForCornerLabels(config.core, network->description().corner_labels);
+  adapted.core = paramsForModel(config.core, network->description());
   auto impl = std::make_unique<Impl>(adapted);
   impl->model_name = network->description().name;
   const int num_classes = std::max(1, network->description().channels(head::kHm));

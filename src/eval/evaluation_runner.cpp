@@ -118,7 +118,9 @@ class OnnxEvalNetwork : public EvalNetwork {
            (network_->isTracking() ? " (CenterPoseTrack inputs)" : " (CenterPose, no prior inputs)");
   }
   InferenceStats lastStats() const override { return stats_; }
-  CornerLabels cornerLabels() const override { return network_->description().corner_labels; }
+  CoreParams paramsFor(const CoreParams& params) const override {
+    return paramsForModel(params, network_->description());
+  }
 
  private:
   bool read(int k, cv::Mat* image, std::string* error) const {
@@ -357,7 +359,7 @@ bool runSequence(const RunSpec& run, const Sequence& sequence, const std::string
   const CameraIntrinsics& camera = sequence.camera;
   const Letterbox letterbox = network->letterbox();
 
-  CoreParams core = paramsForCornerLabels(options.core, network->cornerLabels());
+  CoreParams core = network->paramsFor(options.core);
   if (run.mode == TrackingMode::kPriorNoFilter) core.use_kalman_filter = core.use_dimension_filter = false;
   const bool frame_by_frame = run.mode == TrackingMode::kFrameByFrame;
   const bool feed_prior = run.mode == TrackingMode::kPriorNoFilter || run.mode == TrackingMode::kFull;

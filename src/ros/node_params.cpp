@@ -47,6 +47,10 @@ void readCoreParams(const ros::NodeHandle& core, CoreParams* p) {
   read(core, "confidence_w_fit", &p->confidence.fit);
   read(core, "confidence_w_hits", &p->confidence.hits);
   read(core, "confidence_bias", &p->confidence.bias);
+  // Any of them set: the user's weights, not the model description's.
+  for (const char* name : {"confidence_w_score", "confidence_w_shape", "confidence_w_fit", "confidence_w_hits",
+                           "confidence_bias"})
+    if (core.hasParam(name)) p->confidence_from_model = false;
   read(core, "pnp_min_corners", &p->pnp_min_corners);
   read(core, "pnp_epnp_below", &p->pnp_epnp_below);
   read(core, "pnp_retry_rms_px", &p->pnp_retry_rms_px);

@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
   // One pass: a fresh tracker and network state, frames in order.
   auto pass = [&](int frames, Pass* out) -> bool {
     if (!network->beginSequence(sequence, sequence_dir, options.sim_seed, &error)) return false;
-    Tracker tracker(paramsForCornerLabels(options.core, network->cornerLabels()));
+    Tracker tracker(network->paramsFor(options.core));
     PriorHeatmaps prior;
     bool has_prior = false;
     Heads heads;

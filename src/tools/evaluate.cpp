@@ -168,7 +168,10 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--relabel-quarter") r.core.relabel_quarter_turn = std::stoi(value()) != 0;
     else if (a == "--half-turn-track-after") r.core.half_turn_track_after = std::stoi(value());
     else if (a == "--refine-dims") r.core.pnp_refine_dimensions = std::stoi(value()) != 0;
-    else if (a == "--confidence-weights") r.core.confidence = confidenceWeightsFrom(value());
+    else if (a == "--confidence-weights") {
+      r.core.confidence = confidenceWeightsFrom(value());
+      r.core.confidence_from_model = false;  // over the model description's own
+    }
     else if (a == "--dimension-filter") r.core.use_dimension_filter = std::stoi(value()) != 0;
     else if (a == "--vis-thresh") r.core.vis_thresh = std::stod(value());
     else if (a == "--new-thresh") r.core.new_thresh = std::stod(value());

@@ -98,13 +98,52 @@ TEST(ModelDescriptionTest, CanonicalCornerLabelsStopTheTrackTurning) {
   EXPECT_EQ(d.corner_labels, CornerLabels::kCanonical);
   CoreParams params;
   ASSERT_GT(params.half_turn_track_after, 0);
-  const CoreParams canonical = paramsForCornerLabels(params, CornerLabels::kCanonical);
+  const CoreParams canonical = paramsForModel(params, d);
   EXPECT_EQ(canonical.half_turn_track_after, 0);
   EXPECT_TRUE(canonical.relabel_half_turn && canonical.relabel_quarter_turn);
   EXPECT_FALSE(params.relabel_quarter_turn);  // annotated labels: only noise would turn them
-  const CoreParams annotated = paramsForCornerLabels(params, CornerLabels::kAnnotated);
+  d.corner_labels = CornerLabels::kAnnotated;
+  const CoreParams annotated = paramsForModel(params, d);
   EXPECT_EQ(annotated.half_turn_track_after, params.half_turn_track_after);
   EXPECT_FALSE(annotated.relabel_quarter_turn);
+}
+
+// 'confidence_weights' (fitted for the network) replace the tracker's weights,
+// unless the user set them; a wrong count or a non-number is refused.
+TEST(ModelDescriptionTest, ConfidenceWeightsComeWithTheModelUnlessTheUserSetsThem) {
+  ModelDescription plain;
+  std::string error;
+  ASSERT_TRUE(loadModelDescription(kData + "tiny_cpt.yaml", &plain, &error)) << error;
+  EXPECT_FALSE(plain.confidence_weights.has_value());
+  const CoreParams defaults;
+  EXPECT_DOUBLE_EQ(paramsForModel(defaults, plain).confidence.bias, defaults.confidence.bias);
+
+  const std::string path =
+      writeTemp("weights.yaml", mutated("tiny_cpt", "channel_order",
+                                        "channel_order: bgr\nconfidence_weights: [0.5, -2, -1.25, -1, -6.5]"));
+  ModelDescription d;
+  ASSERT_TRUE(loadModelDescription(path, &d, &error)) << error;
+  ASSERT_TRUE(d.confidence_weights.has_value());
+  const CoreParams model = paramsForModel(defaults, d);
+  EXPECT_DOUBLE_EQ(model.confidence.score, 0.5);
+  EXPECT_DOUBLE_EQ(model.confidence.shape, -2.0);
+  EXPECT_DOUBLE_EQ(model.confidence.fit, -1.25);
+  EXPECT_DOUBLE_EQ(model.confidence.hits, -1.0);
+  EXPECT_DOUBLE_EQ(model.confidence.bias, -6.5);
+  CoreParams user;
+  user.confidence = ConfidenceWeights{1, 0, 0, 0, 0};
+  user.confidence_from_model = false;
+  EXPECT_DOUBLE_EQ(paramsForModel(user, d).confidence.score, 1.0);
+  EXPECT_DOUBLE_EQ(paramsForModel(user, d).confidence.bias, 0.0);
+
+  for (const char* bad : {"confidence_weights: [0.5, -2, -1, -1]", "confidence_weights: [0.5, -2, -1, -1, x]",
+                          "confidence_weights: 3"}) {
+    const std::string bad_path =
+        writeTemp("bad_weights.yaml", mutated("tiny_cpt", "channel_order", std::string("channel_order: bgr\n") + bad));
+    ModelDescription b;
+    EXPECT_FALSE(loadModelDescription(bad_path, &b, &error)) << bad;
+    expectContains(error, "'confidence_weights' must be a list of 5 numbers");
+  }
 }
 
 TEST(ModelDescriptionTest, ReadsANonSquareInput) {

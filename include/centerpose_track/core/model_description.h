@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -53,6 +54,9 @@ struct ModelDescription {
   std::string front_model;                // file name, relative to the description
   std::vector<std::string> sparse_heads;  // in the order of the weights' rows
   CornerLabels corner_labels = CornerLabels::kAnnotated;  // 'corner_labels: canonical'
+  // The published confidence's weights fitted for this network
+  // ('confidence_weights: [score, shape, fit, hits, bias]', scripts/fit_confidence.py).
+  std::optional<ConfidenceWeights> confidence_weights;
 
   bool hasSparseHeads() const { return !front_model.empty() && !sparse_heads.empty(); }
 
@@ -65,13 +69,14 @@ struct ModelDescription {
   static int inputChannels(const std::string& input_name);
 };
 
-// The core parameters as a model's corner labels need them. Canonical labels
-// name the front by the view, so a detection a half turn from its track means
-// the camera went round the box, not that the track was born turned: the track
-// is never turned to agree (half_turn_track_after = 0); detections are
-// relabelled to the track's labels, a quarter turn too (relabel_quarter_turn),
-// so its frame stays on the box.
-CoreParams paramsForCornerLabels(CoreParams params, CornerLabels labels);
+// The core parameters as a model needs them. Canonical corner labels name the
+// front by the view, so a detection a half turn from its track means the camera
+// went round the box, not that the track was born turned: the track is never
+// turned to agree (half_turn_track_after = 0); detections are relabelled to the
+// track's labels, a quarter turn too (relabel_quarter_turn), so its frame stays
+// on the box. The description's confidence_weights replace params.confidence
+// unless the user set those (confidence_from_model false).
+CoreParams paramsForModel(CoreParams params, const ModelDescription& description);
 
 // Checks every rule of docs/model_description.md. Returns "" when valid, else the
 // first problem in words (no file name: the caller adds it).

@@ -54,7 +54,7 @@ struct CoreParams {
   // Likewise a quarter turn (its x and z dimensions swapped): the labels of a
   // network trained on canonical ones turn so as the camera goes round the box.
   // Off for annotated labels, where only noise triggers it (0.008 AP@0.5 lost on
-  // the 48 held-out renders); a canonical model turns it on (paramsForCornerLabels).
+  // the 48 held-out renders); a canonical model turns it on (paramsForModel).
   bool relabel_quarter_turn = false;
   // ... unless that many matched detections in a row needed it: then the track
   // was the one born with front and back swapped, and the track is turned
@@ -85,6 +85,9 @@ struct CoreParams {
   // there 0.7135 (score x exp(-shape std)) -> 0.7299; on the 48 held-out scenes
   // 0.6976 -> 0.7224 (models/README.md).
   ConfidenceWeights confidence;
+  // A model description's own confidence_weights (fitted for that network)
+  // replace `confidence` (paramsForModel); false once the user sets them.
+  bool confidence_from_model = true;
 
   // --- PnP (SPEC 3) ---
   int pnp_min_corners = 4;

@@ -101,8 +101,9 @@ class EvalNetwork {
   // Whether the prior heatmaps can change the output.
   virtual bool usesPrior() const = 0;
   virtual std::string describe() const = 0;
-  // How the model names a box's corners (the simulated network: as annotated).
-  virtual CornerLabels cornerLabels() const { return CornerLabels::kAnnotated; }
+  // The core parameters as this network needs them (paramsForModel; the
+  // simulated network: as given).
+  virtual CoreParams paramsFor(const CoreParams& params) const { return params; }
   // Preprocess / forward / copy times of the last infer() (zeros when simulated).
   virtual InferenceStats lastStats() const { return {}; }
 };
