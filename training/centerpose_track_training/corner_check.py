@@ -5,7 +5,10 @@ cell) with the targets and with the targets averaged over a half turn about
 up, the four quarter turns, and all 24 labellings of the cuboid
 (labelling.py). A network that learnt the labels fits the targets best; one
 trained on labels the image does not show fits an average better, with its
-offsets shrunk towards the centre (|pred| / |target| well below 1).
+offsets shrunk towards the centre (|pred| / |target| well below 1). It also
+counts each head's hidden ReLU channels that stay off on every cell of those
+samples: a head whose channels all died outputs its bias alone (train.py
+--reinit-heads gives it fresh weights).
 
     PYTHONPATH=training /usr/bin/python3 -m centerpose_track_training.corner_check \\
         --checkpoint training/runs/NAME/last.pt --data data/train_dr --samples 200
@@ -57,6 +60,21 @@ def check(net, dataset, samples, seed=7, min_box_cells=8.0):
     return result
 
 
+def dead_head_units(net, dataset, samples, seed=7):
+    """Per head: (hidden channels off at every cell of the samples, hidden channels)."""
+    rng = np.random.default_rng(seed)
+    alive = {}
+    net.eval()
+    for i in rng.choice(len(dataset), min(samples, len(dataset)), replace=False):
+        s = dataset[int(i)]
+        with torch.no_grad():
+            features = net.features(s["image"][None], s["pre_img"][None], s["pre_hm"][None], s["pre_hm_hp"][None])
+            for name, head in net.heads.items():
+                on = torch.relu(head.conv(features)).amax(dim=(0, 2, 3)) > 0
+                alive[name] = on if name not in alive else alive[name] | on
+    return {name: (int((~on).sum()), int(on.numel())) for name, on in alive.items()}
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--checkpoint", required=True)
@@ -79,6 +97,8 @@ def main(argv=None):
     for k in GROUPS:
         print(f"  mean |pred - {k}|: {r.get(k, float('nan')):.2f} cells")
     print(f"  median |pred| / |target|: {r['pred_over_target']:.2f}")
+    dead = dead_head_units(net, dataset, min(a.samples, 50))
+    print("  dead hidden channels per head: " + ", ".join(f"{n} {d}/{t}" for n, (d, t) in dead.items()))
 
 
 if __name__ == "__main__":

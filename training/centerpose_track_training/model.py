@@ -77,9 +77,19 @@ class Head(nn.Module):
         super().__init__()
         self.conv = nn.Conv2d(cin, mid, 3, 1, 1)
         self.out = nn.Conv2d(mid, cout, 1)
-        nn.init.constant_(self.out.bias, bias_init)
-        if bias_init == 0.0:
+        self.bias_init = bias_init
+        self._init_out()
+
+    def _init_out(self):
+        nn.init.constant_(self.out.bias, self.bias_init)
+        if self.bias_init == 0.0:
             nn.init.normal_(self.out.weight, std=0.001)  # small start for regressions
+
+    def reset(self):
+        """Fresh weights, as at construction (a head whose ReLUs all died)."""
+        self.conv.reset_parameters()
+        self.out.reset_parameters()
+        self._init_out()
 
     def forward(self, x):
         return self.out(F.relu(self.conv(x)))

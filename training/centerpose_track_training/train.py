@@ -50,6 +50,10 @@ def parse_args(argv=None):
     p.add_argument("--backbone-lr-blocks", type=int, default=None, metavar="K",
                    help="with --backbone-lr-scale: only the encoder's first K blocks at the reduced rate, the "
                         "later blocks and the neck at the full rate (default: the whole encoder and neck)")
+    p.add_argument("--reinit-heads", nargs="*", default=[], metavar="HEAD",
+                   help="heads given fresh weights (and fresh Adam moments) when the run starts from --resume-from, "
+                        "e.g. one whose hidden ReLUs all died (corner_check reports them); not on resuming its own "
+                        "checkpoint")
     p.add_argument("--warmup", type=int, default=200, help="linear warm-up steps")
     p.add_argument("--lr-drops", type=float, nargs="*", default=[0.6, 0.85],
                    help="fractions of --steps where the rate drops 10x")
@@ -107,6 +111,9 @@ def parse_args(argv=None):
     a = p.parse_args(argv)
     a.loss_weights = parse_term_values(p, "--loss-weight", a.loss_weight, L.DEFAULT_WEIGHTS)
     a.kld_b = parse_term_values(p, "--kld-b", a.kld_b_terms, ("hps", "scale"))
+    unknown = [h for h in a.reinit_heads if h not in M.HEADS]
+    if unknown:
+        p.error(f"--reinit-heads: unknown head(s) {', '.join(unknown)} (heads: {', '.join(M.HEADS)})")
     if any(v <= 0 for v in a.kld_b.values()):
         p.error("--kld-b: b must be positive")
     if a.negative_prob > 0 and not a.negative_photos:
@@ -338,6 +345,12 @@ def train(a):
         # A warm-up begun at a restart carries on when this run resumes its own checkpoint.
         a.warmup_from = step if restarted else int(ckpt.get("args", {}).get("warmup_from", 0))
         print(f"resumed from {start_from} at step {step}", flush=True)
+        if start_from != ckpt_path:
+            for name in a.reinit_heads:
+                net.heads[name].reset()
+                for param in net.heads[name].parameters():
+                    opt.state.pop(param, None)
+                print(f"head {name}: fresh weights", flush=True)
     print(f"{len(dataset)} samples in {len(dataset.sequences)} sequences, {M.count_parameters(net) / 1e6:.2f} M "
           f"parameters, input {input_px[0]}x{input_px[1]}, batch {a.batch_size}, {a.steps} steps -> {out}", flush=True)
 

@@ -51,5 +51,25 @@ class CheckTest(unittest.TestCase):
         self.assertLess(r["all_24_mean"], r["target"])
 
 
+class DeadUnitsTest(unittest.TestCase):
+    def test_a_dead_head_is_counted_and_reset_revives_it(self):
+        from centerpose_track_training import model as M
+        torch.manual_seed(0)
+        net = M.build_network("tiny", pretrained=False)
+        head = net.heads["tracking_hp"]
+        with torch.no_grad():
+            head.conv.bias.fill_(-1e3)  # every ReLU off, whatever the input
+        with tempfile.TemporaryDirectory() as tmp:
+            S.write_dataset(tmp, sequences=1, frames=3, width=160, height=120)
+            ds = D.SequenceDataset(tmp, 64, augment=False)
+            dead = C.dead_head_units(net, ds, samples=2)
+            mid = head.conv.out_channels
+            self.assertEqual(dead["tracking_hp"], (mid, mid))
+            self.assertLess(dead["hps"][0], mid)
+            head.reset()
+            self.assertLess(C.dead_head_units(net, ds, samples=2)["tracking_hp"][0], mid)
+            self.assertEqual(float(head.out.bias.abs().max()), 0.0)  # a regression head starts at zero
+
+
 if __name__ == "__main__":
     unittest.main()

@@ -104,6 +104,33 @@ synthetic.write_dataset(a.output, int(a.sequences), int(a.frames), int(a.width),
                 self.assertTrue(f.read().endswith("--photos data/photos"))
 
 
+class ReinitHeadsTest(unittest.TestCase):
+    def test_reinit_heads_on_a_resume_from_another_run_only(self):
+        with tempfile.TemporaryDirectory() as d:
+            S.write_dataset(os.path.join(d, "data"), sequences=1, frames=4, width=96, height=72, seed=2)
+            base = ["--data", os.path.join(d, "data"), "--backbone", "tiny", "--input-size", "64",
+                    "--batch-size", "2", "--lr", "1e-3", "--warmup", "1", "--lr-drops", "--threads", "1",
+                    "--workers", "0", "--no-augment", "--no-export"]
+            TR.train(TR.parse_args(base + ["--out", os.path.join(d, "a"), "--steps", "3"]))
+            first = torch.load(os.path.join(d, "a", "last.pt"))["model"]
+            # Zero steps past the checkpoint: what is saved is what was loaded (and reset).
+            args = base + ["--out", os.path.join(d, "b"), "--steps", "3", "--resume-from",
+                           os.path.join(d, "a", "last.pt"), "--reinit-heads", "tracking_hp"]
+            TR.train(TR.parse_args(args))
+            second = torch.load(os.path.join(d, "b", "last.pt"))["model"]
+            self.assertFalse(torch.equal(first["heads.tracking_hp.conv.weight"],
+                                         second["heads.tracking_hp.conv.weight"]))
+            self.assertEqual(float(second["heads.tracking_hp.out.bias"].abs().max()), 0.0)
+            self.assertTrue(torch.equal(first["heads.hps.conv.weight"], second["heads.hps.conv.weight"]))
+            # Resuming its own checkpoint keeps the head it trained.
+            TR.train(TR.parse_args(args))
+            third = torch.load(os.path.join(d, "b", "last.pt"))["model"]
+            self.assertTrue(torch.equal(second["heads.tracking_hp.conv.weight"],
+                                        third["heads.tracking_hp.conv.weight"]))
+        with self.assertRaises(SystemExit):
+            TR.parse_args(["--reinit-heads", "tracking_hpx"])
+
+
 if __name__ == "__main__":
     unittest.main()
 
