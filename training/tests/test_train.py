@@ -131,10 +131,6 @@ class ReinitHeadsTest(unittest.TestCase):
             TR.parse_args(["--reinit-heads", "tracking_hpx"])
 
 
-if __name__ == "__main__":
-    unittest.main()
-
-
 class LossWeightArgumentTest(unittest.TestCase):
     def test_learning_rate_warms_up_again_after_an_adam_restart(self):
         a = TR.parse_args(["--lr", "1e-3", "--warmup", "100", "--steps", "1000", "--lr-drops", "0.8"])
@@ -157,3 +153,7 @@ class LossWeightArgumentTest(unittest.TestCase):
         for bad in ("hm=0.1", "scale=0", "scale=-1"):
             with self.assertRaises(SystemExit):
                 TR.parse_args(["--kld-b", bad])
+
+
+if __name__ == "__main__":
+    unittest.main()
