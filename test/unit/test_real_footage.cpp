@@ -7,8 +7,9 @@
 //  - The poses are right: corners marked by hand on three frames lie within
 //    5 px of the annotation (test/data/real_cube_hand_marked.json).
 //  - track_video writes overlay.avi, tracks.csv and summary.txt, and fails
-//    with one message on bad input. Quality thresholds belong to a model that
-//    can pass them; this prints the shipped model's numbers only.
+//    with one message on bad input.
+//  - The shipped model clears the real-footage bar on the whole sequence, and
+//    the first, renders-only model (models/box_synthetic.onnx) does not.
 #include <unistd.h>
 
 #include <algorithm>
@@ -16,9 +17,13 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <cmath>
 #include <fstream>
+#include <map>
+#include <set>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -33,6 +38,13 @@ using namespace centerpose_track;
 namespace {
 
 const std::string kSequence = std::string(CPT_SOURCE_DIR) + "/data/real/visp_mbt_cube";
+
+// The real-footage bar (#22 targets; full tracker on the whole sequence).
+constexpr double kMinFoundFraction = 0.9;
+constexpr double kMinOneIdFraction = 0.9;
+constexpr double kMaxCornerError = 0.05;  // normalised (over the image size)
+constexpr double kMaxFalseBoxesPerFrame = 0.1;
+constexpr double kMinApIou = 0.5;
 
 // Runs a command, returns its exit status and its output (stdout + stderr).
 int run(const std::string& command, std::string* output) {
@@ -192,18 +204,106 @@ TEST_F(RealCube, TrackVideoRunsEndToEnd) {
   fs::remove_all(out);
 }
 
-TEST_F(RealCube, EvaluatePrintsTheShippedModelsNumbers) {
-  // No threshold here (the real-image model's issue sets them): the numbers
-  // are printed for the log, and the evaluation must run on real footage.
+// One model's numbers on the whole sequence, per row (frame_by_frame, full),
+// counted as scripts/real_footage_table.py counts them.
+struct RealScore {
+  int frames = 0;       // frames of the sequence
+  int found = 0;        // frames with a box matched to the cube
+  int false_boxes = 0;  // boxes matched to nothing
+  int one_id = 0;       // found frames held by the most frequent track id
+  double corner_error_median = NAN;
+  double ap_iou = NAN;
+};
+
+std::map<std::string, RealScore> scoreModel(const std::string& model, std::string* log) {
+  const fs::path out = fs::temp_directory_path() / ("cpt_real_score_" + std::to_string(getpid()));
+  fs::remove_all(out);
+  std::map<std::string, RealScore> scores;
+  if (run(std::string(CPT_EVALUATE) + " --sequences " + kSequence + " --model " + model +
+              " --rows frame_by_frame,full --tables 1 --metric-scale plane --flip-test alternate --out-dir " +
+              out.string(),
+          log) != 0)
+    return scores;
+  std::ifstream csv(out / "per_frame.csv");
+  std::string line;
+  std::getline(csv, line);
+  std::vector<std::string> header;
+  std::stringstream hs(line);
+  for (std::string cell; std::getline(hs, cell, ',');) header.push_back(cell);
+  const auto column = [&](const std::string& name) {
+    return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  std::map<std::string, std::set<int>> found_frames;
+  std::map<std::string, std::map<std::string, int>> id_frames;
+  std::map<std::string, std::vector<double>> corner_errors;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ls(line);
+    for (std::string cell; std::getline(ls, cell, ',');) cells.push_back(cell);
+    const std::string& method = cells.at(column("method"));
+    RealScore& s = scores[method];
+    if (cells.at(column("gt_id")) == "-1") {
+      ++s.false_boxes;
+      continue;
+    }
+    found_frames[method].insert(std::stoi(cells.at(column("frame"))));
+    if (cells.at(column("track_id")) != "-1") ++id_frames[method][cells.at(column("track_id"))];
+    corner_errors[method].push_back(std::stod(cells.at(column("corner_error_norm"))));
+  }
+  std::ifstream summary_file(out / "summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(summary_file);
+  for (const char* method : {"frame_by_frame", "full"}) {
+    RealScore& s = scores[method];
+    s.frames = summary.at("num_frames").get<int>();
+    s.found = static_cast<int>(found_frames[method].size());
+    for (const auto& [id, n] : id_frames[method]) s.one_id = std::max(s.one_id, n);
+    auto& e = corner_errors[method];
+    if (!e.empty()) {
+      std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
+      s.corner_error_median = e[e.size() / 2];
+    }
+    s.ap_iou = summary.at("table1").at(method).at("ap_iou").get<double>();
+    std::printf("%s %s: found %d of %d frames, %d false boxes, one id %d, corner error median %.4f, AP@0.5 %.3f\n",
+                fs::path(model).filename().c_str(), method, s.found, s.frames, s.false_boxes, s.one_id,
+                s.corner_error_median, s.ap_iou);
+  }
+  fs::remove_all(out);
+  return scores;
+}
+
+// The bar the shipped model must clear on the real cube (full tracker, the
+// node's default flip mode), set below its measured numbers with margin
+// (models/README.md) and above the first, renders-only model's.
+bool clearsTheBar(const RealScore& s, std::string* why) {
+  std::ostringstream w;
+  if (s.found < kMinFoundFraction * s.frames) w << "found in " << s.found << " of " << s.frames << " frames; ";
+  if (s.one_id < kMinOneIdFraction * s.found) w << "one id holds " << s.one_id << " of " << s.found << "; ";
+  if (!(s.corner_error_median <= kMaxCornerError)) w << "corner error median " << s.corner_error_median << "; ";
+  if (s.false_boxes > kMaxFalseBoxesPerFrame * s.frames) w << s.false_boxes << " false boxes; ";
+  if (!(s.ap_iou >= kMinApIou)) w << "AP@0.5 " << s.ap_iou << "; ";
+  *why = w.str();
+  return why->empty();
+}
+
+TEST_F(RealCube, ShippedModelFindsTheRealCube) {
   std::string log;
-  ASSERT_EQ(run(std::string(CPT_EVALUATE) + " --sequences " + kSequence + " --model " + CPT_SOURCE_DIR +
-                    "/models/box.onnx --rows frame_by_frame,full --tables 1 --metric-scale plane --flip-test "
-                    "alternate --max-frames 40",
-                &log),
-            0)
-      << log;
-  std::printf("%s", log.c_str());
-  EXPECT_NE(log.find("CenterPoseTrack"), std::string::npos);
+  const auto scores = scoreModel(std::string(CPT_SOURCE_DIR) + "/models/box.onnx", &log);
+  ASSERT_TRUE(scores.count("full")) << log;
+  std::string why;
+  EXPECT_TRUE(clearsTheBar(scores.at("full"), &why)) << why;
+  // The tracker ahead of frame by frame (AP, or found frames at equal AP).
+  EXPECT_GE(scores.at("full").ap_iou, scores.at("frame_by_frame").ap_iou);
+}
+
+TEST_F(RealCube, RendersOnlyModelMissesTheBar) {
+  // The bar means something: the first model, trained on renders only,
+  // boxes the cube's shape wrong and the hand, and must not clear it.
+  std::string log;
+  const auto scores = scoreModel(std::string(CPT_SOURCE_DIR) + "/models/box_synthetic.onnx", &log);
+  ASSERT_TRUE(scores.count("full")) << log;
+  std::string why;
+  EXPECT_FALSE(clearsTheBar(scores.at("full"), &why));
+  std::printf("box_synthetic misses the bar: %s\n", why.c_str());
 }
 
 }  // namespace
