@@ -51,7 +51,7 @@ marker_lifetime: 0.5
 # Feed the previous frame's rendered tracks to the network (CenterPoseTrack's
 # prior heatmaps, SPEC 5). false = frame-by-frame network, tracking still on.
 use_prior_heatmaps: true
-# Test-time flip (not in the paper; models/README.md has the numbers):
+# Test-time flip (not in the paper; models/box_synthetic.md has the numbers):
 # "alternate" runs every other frame mirrored (its heads mapped back), so the
 # Kalman and dimension filters average both views at no extra cost; "average"
 # runs both every frame and averages the heads (the best boxes, twice the
@@ -119,7 +119,7 @@ core:
   # The published confidence (ranks the boxes; not in the paper), a logistic model:
   # logit(c) = w_score logit(score) + w_shape log(shape std / value) + w_fit log(PnP error / box
   # diagonal) + w_hits log(matched frames) + bias, fitted by scripts/fit_confidence.py on tuning
-  # scenes (models/README.md). w_score 1 and the others 0: the detection score alone.
+  # scenes (models/box_synthetic.md). w_score 1 and the others 0: the detection score alone.
   # The model description's confidence_weights (fitted for that network) apply
   # unless one of these is set; without either, the first model's fit below.
   # confidence_w_score: 0.553

@@ -320,7 +320,7 @@ Heads OnnxNetwork::runNet(const NetworkInputs& in, InferenceStats* stats) {
   }
   // Both passes side by side, each on its own copy of the net: one 256 x 256
   // pass leaves part of a second core idle, so together they take less than one
-  // after the other (models/README.md: 0.93 of it on 2 cores). If the plain
+  // after the other (models/box_synthetic.md: 0.93 of it on 2 cores). If the plain
   // pass throws, the future's destructor still waits for the mirrored one.
   const Clock::time_point forward_start = Clock::now();
   InferenceStats second;

@@ -1,16 +1,22 @@
 // Replay scoring for the demo and its rostest: outputs per input frame, stamp
 // agreement, id stability per object and pose error against ground truth
 // (translation compared at metric scale as in SPEC 7, rotation angle, corners).
+// A box's corner labels are a convention (a canonical-label model names them by
+// the view): each truth is scored in the labelling nearest the prediction's
+// rotation, its dimensions and corners relabelled alike.
 #include "centerpose_track/ros/demo_evaluation.h"
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <sstream>
 
 #include <Eigen/Geometry>
 
 #include "centerpose_track/core/association.h"
+#include "centerpose_track/core/cuboid.h"
+#include "centerpose_track/eval/metrics.h"
 #include "centerpose_track/ros/conversions.h"
 
 namespace centerpose_track {
@@ -29,6 +35,28 @@ double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
   return v[v.size() / 2];
+}
+
+// Of the cuboid's 24 labellings (cubeRotations: R_old_new), the one whose
+// rotation is nearest R_pred.
+Eigen::Matrix3d nearestLabelling(const Eigen::Matrix3d& R_gt, const Eigen::Matrix3d& R_pred) {
+  Eigen::Matrix3d best = Eigen::Matrix3d::Identity();
+  double best_angle = std::numeric_limits<double>::infinity();
+  for (const Eigen::Matrix3d& G : cubeRotations()) {
+    const double angle = Eigen::AngleAxisd((R_gt * G).transpose() * R_pred).angle();
+    if (angle < best_angle - 1e-12) best_angle = angle, best = G;
+  }
+  return best;
+}
+
+// The truth's corner k in the labelling R_old_new (relabelCuboid's rule).
+Eigen::Vector2d relabelledCorner(const TrackedCuboid& gt, const Eigen::Matrix3d& R_old_new, int k) {
+  const Eigen::Vector3d old_signs =
+      R_old_new * Eigen::Vector3d(kKeypointSigns[k][0], kKeypointSigns[k][1], kKeypointSigns[k][2]);
+  for (int j = 1; j < kNumKeypoints; ++j)
+    if (old_signs.isApprox(Eigen::Vector3d(kKeypointSigns[j][0], kKeypointSigns[j][1], kKeypointSigns[j][2])))
+      return {gt.keypoints_px[2 * j], gt.keypoints_px[2 * j + 1]};
+  return {gt.keypoints_px[2 * k], gt.keypoints_px[2 * k + 1]};
 }
 
 double mean(const std::vector<double>& v) {
@@ -85,8 +113,10 @@ DemoSummary DemoEvaluation::summarise() const {
       const TrackedCuboid* best = &preds[pred_index];
       ++s.matched;
       ids[gt.track_id].insert(best->track_id);
-      const Eigen::Isometry3d T_gt = fromPoseMsg(gt.pose.pose);
+      Eigen::Isometry3d T_gt = fromPoseMsg(gt.pose.pose);
       Eigen::Isometry3d T_pred = fromPoseMsg(best->pose.pose);
+      const Eigen::Matrix3d G = nearestLabelling(T_gt.linear(), T_pred.linear());
+      T_gt.linear() = T_gt.linear() * G;
       // Up-to-scale predictions (height = 1) take the ground-truth height.
       const double gt_height_m = gt.metric_dimensions.y > 0 ? gt.metric_dimensions.y : gt.dimensions.y * gt.scale_m;
       if (!best->is_metric && gt_height_m > 0) T_pred.translation() *= gt_height_m;
@@ -94,11 +124,12 @@ DemoSummary DemoEvaluation::summarise() const {
         ++s.matched_metric;
         s.matched_support_plane += best->scale_source == TrackedCuboid::SCALE_SUPPORT_PLANE;
         const Eigen::Vector3d d_pred(best->metric_dimensions.x, best->metric_dimensions.y, best->metric_dimensions.z);
-        const Eigen::Vector3d d_gt = gt.metric_dimensions.y > 0
-                                         ? Eigen::Vector3d(gt.metric_dimensions.x, gt.metric_dimensions.y,
-                                                           gt.metric_dimensions.z)
-                                         : Eigen::Vector3d(gt.dimensions.x, gt.dimensions.y, gt.dimensions.z) *
-                                               gt.scale_m;
+        const Eigen::Vector3d d_gt_old = gt.metric_dimensions.y > 0
+                                             ? Eigen::Vector3d(gt.metric_dimensions.x, gt.metric_dimensions.y,
+                                                               gt.metric_dimensions.z)
+                                             : Eigen::Vector3d(gt.dimensions.x, gt.dimensions.y, gt.dimensions.z) *
+                                                   gt.scale_m;
+        const Eigen::Vector3d d_gt = G.cwiseAbs().transpose() * d_gt_old;
         d_err.push_back((d_pred - d_gt).cwiseAbs().cwiseQuotient(d_gt.cwiseMax(1e-9)).maxCoeff());
       }
       const double e = (T_pred.translation() - T_gt.translation()).norm();
@@ -106,9 +137,11 @@ DemoSummary DemoEvaluation::summarise() const {
       t_rel.push_back(e / std::max(T_gt.translation().norm(), 1e-9));
       r_err.push_back(Eigen::AngleAxisd(T_gt.linear().transpose() * T_pred.linear()).angle() * 180.0 / M_PI);
       double corner_sum = 0.0;
-      for (int k = 1; k < 9; ++k)
-        corner_sum += std::hypot(best->reprojected_keypoints_px[2 * k] - gt.keypoints_px[2 * k],
-                                 best->reprojected_keypoints_px[2 * k + 1] - gt.keypoints_px[2 * k + 1]);
+      for (int k = 1; k < 9; ++k) {
+        const Eigen::Vector2d corner_gt = relabelledCorner(gt, G, k);
+        corner_sum += std::hypot(best->reprojected_keypoints_px[2 * k] - corner_gt.x(),
+                                 best->reprojected_keypoints_px[2 * k + 1] - corner_gt.y());
+      }
       c_err.push_back(corner_sum / 8.0);
     }
   }

@@ -45,6 +45,9 @@ TEST(DemoReplayTest, TracksTheDemoBagAgainstItsGroundTruth) {
   double min_support_plane_fraction = 0.0, max_median_dimension_error = 0.0;
   pnh.param("min_support_plane_fraction", min_support_plane_fraction, 0.0);
   pnh.param("max_median_dimension_error_rel", max_median_dimension_error, 0.0);
+  // Boxes in the output frame stand on its floor: median |z - h/2| below this.
+  double max_median_floor_gap_m = 0.01;
+  pnh.param("max_median_floor_gap_m", max_median_floor_gap_m, max_median_floor_gap_m);
   if (!bag.empty() && !std::ifstream(bag).good())
     GTEST_SKIP() << "no demo bag at " << bag << ": run scripts/make_demo_bag.sh first (scripts/test.sh does)";
   if (!model.empty() && !std::ifstream(model).good())
@@ -124,7 +127,7 @@ TEST(DemoReplayTest, TracksTheDemoBagAgainstItsGroundTruth) {
     std::sort(floor_gap_m.begin(), floor_gap_m.end());
     const double median_gap = floor_gap_m.empty() ? 1e9 : floor_gap_m[floor_gap_m.size() / 2];
     std::printf("output frame: %d boxes, median |z - h/2| %.4f m\n", output_frame_boxes, median_gap);
-    EXPECT_LT(median_gap, 0.01) << "metric boxes in the output frame do not stand on its floor";
+    EXPECT_LT(median_gap, max_median_floor_gap_m) << "metric boxes in the output frame do not stand on its floor";
   }
   if (min_support_plane_fraction > 0) {
     EXPECT_GE(s.matched_support_plane, min_support_plane_fraction * s.matched)

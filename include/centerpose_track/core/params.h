@@ -83,7 +83,7 @@ struct CoreParams {
   // make a good 3D box. Fitted by scripts/fit_confidence.py on the 48 tuning
   // scenes (seeds 800000-800047; shipped model, flip_test alternate): AP@0.5
   // there 0.7135 (score x exp(-shape std)) -> 0.7299; on the 48 held-out scenes
-  // 0.6976 -> 0.7224 (models/README.md).
+  // 0.6976 -> 0.7224 (models/box_synthetic.md).
   ConfidenceWeights confidence;
   // A model description's own confidence_weights (fitted for that network)
   // replace `confidence` (paramsForModel); false once the user sets them.

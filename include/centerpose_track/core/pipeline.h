@@ -26,7 +26,7 @@ struct PipelineConfig {
   // (CenterPoseTrack). false = frame-by-frame network, tracking still on.
   bool use_prior_heatmaps = true;
   // Test-time flip (flip_test.h, OnnxNetworkOptions; not in the paper):
-  // alternate is free and improves the tracked boxes (models/README.md).
+  // alternate is free and improves the tracked boxes (models/box_synthetic.md).
   FlipTest flip_test = FlipTest::kAlternate;
   // Sparse heads (sparse_heads.h) when the model has a front graph: the same
   // values at the cells the decoder reads, for less network time.

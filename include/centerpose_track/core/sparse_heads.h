@@ -6,7 +6,7 @@
 // read; this class evaluates the other heads (3x3 conv + ReLU + 1x1 conv each)
 // at those cells only, from weights the front graph carries as initializers.
 // At a 64 x 64 head map that is most of the heads' work saved: they were about
-// half the network's multiply-adds (models/README.md).
+// half the network's multiply-adds (models/box_synthetic.md).
 #pragma once
 
 #include <cstdint>
