@@ -203,15 +203,7 @@ EvalGroundTruth relabelCuboid(const EvalGroundTruth& truth, const Eigen::Matrix3
   EvalGroundTruth out = truth;
   out.T_camera_object.linear() = truth.T_camera_object.linear() * R_old_new;
   out.dimensions_m = R_old_new.cwiseAbs().transpose() * truth.dimensions_m;
-  // Corner k of the new labelling sits at R_old_new * sign_k in the old frame:
-  // the old corner of those signs.
-  for (int k = 1; k < kNumKeypoints; ++k) {
-    const Eigen::Vector3d old_signs =
-        R_old_new * Eigen::Vector3d(kKeypointSigns[k][0], kKeypointSigns[k][1], kKeypointSigns[k][2]);
-    for (int j = 1; j < kNumKeypoints; ++j)
-      if (old_signs.isApprox(Eigen::Vector3d(kKeypointSigns[j][0], kKeypointSigns[j][1], kKeypointSigns[j][2])))
-        out.keypoints_px[k] = truth.keypoints_px[j];
-  }
+  for (int k = 1; k < kNumKeypoints; ++k) out.keypoints_px[k] = truth.keypoints_px[relabelledKeypoint(R_old_new, k)];
   return out;
 }
 

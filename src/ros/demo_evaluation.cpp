@@ -49,16 +49,6 @@ Eigen::Matrix3d nearestLabelling(const Eigen::Matrix3d& R_gt, const Eigen::Matri
   return best;
 }
 
-// The truth's corner k in the labelling R_old_new (relabelCuboid's rule).
-Eigen::Vector2d relabelledCorner(const TrackedCuboid& gt, const Eigen::Matrix3d& R_old_new, int k) {
-  const Eigen::Vector3d old_signs =
-      R_old_new * Eigen::Vector3d(kKeypointSigns[k][0], kKeypointSigns[k][1], kKeypointSigns[k][2]);
-  for (int j = 1; j < kNumKeypoints; ++j)
-    if (old_signs.isApprox(Eigen::Vector3d(kKeypointSigns[j][0], kKeypointSigns[j][1], kKeypointSigns[j][2])))
-      return {gt.keypoints_px[2 * j], gt.keypoints_px[2 * j + 1]};
-  return {gt.keypoints_px[2 * k], gt.keypoints_px[2 * k + 1]};
-}
-
 double mean(const std::vector<double>& v) {
   double s = 0.0;
   for (double x : v) s += x;
@@ -138,9 +128,9 @@ DemoSummary DemoEvaluation::summarise() const {
       r_err.push_back(Eigen::AngleAxisd(T_gt.linear().transpose() * T_pred.linear()).angle() * 180.0 / M_PI);
       double corner_sum = 0.0;
       for (int k = 1; k < 9; ++k) {
-        const Eigen::Vector2d corner_gt = relabelledCorner(gt, G, k);
-        corner_sum += std::hypot(best->reprojected_keypoints_px[2 * k] - corner_gt.x(),
-                                 best->reprojected_keypoints_px[2 * k + 1] - corner_gt.y());
+        const int j = relabelledKeypoint(G, k);  // the truth's corner k in the labelling G
+        corner_sum += std::hypot(best->reprojected_keypoints_px[2 * k] - gt.keypoints_px[2 * j],
+                                 best->reprojected_keypoints_px[2 * k + 1] - gt.keypoints_px[2 * j + 1]);
       }
       c_err.push_back(corner_sum / 8.0);
     }

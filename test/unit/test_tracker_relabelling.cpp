@@ -66,6 +66,15 @@ TEST(CuboidTest, QuarterTurnRelabelsTheSameCorners) {
   for (int i = 0; i < kNumCorners; ++i)
     EXPECT_LT((new_kp[i + 1] - old_kp[quarterTurnAboutUpCorner(i) + 1]).norm(), 1e-9) << "corner " << i + 1;
   for (int i = 0; i < kNumCorners; ++i) EXPECT_EQ(turnAboutUpCorner(i, 2), halfTurnAboutUpCorner(i));
+  // relabelledKeypoint (any of the 24 turns) agrees with the corner maps above.
+  const Eigen::Matrix3d G = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d G_rounded = G.array().round().matrix();
+  for (int i = 0; i < kNumCorners; ++i) {
+    EXPECT_EQ(relabelledKeypoint(G_rounded, i + 1), quarterTurnAboutUpCorner(i) + 1) << "corner " << i + 1;
+    EXPECT_EQ(relabelledKeypoint(G_rounded * G_rounded, i + 1), halfTurnAboutUpCorner(i) + 1);
+    EXPECT_EQ(relabelledKeypoint(Eigen::Matrix3d::Identity(), i + 1), i + 1);
+  }
+  EXPECT_EQ(relabelledKeypoint(G_rounded, 0), 0);  // the centre stays
 }
 
 // Every 3rd detection is labelled a quarter turn on (the same box in space).

@@ -75,6 +75,11 @@ using Keypoints2d = std::array<Eigen::Vector2d, kNumKeypoints>;
 // in whatever unit the dimensions are (metres, or relative with height = 1).
 Keypoints3d cuboidKeypoints(const Eigen::Vector3d& dimensions);
 
+// Keypoint k (1..8) of the labelling R_new = R_old R_old_new (R_old_new a
+// signed permutation of determinant 1): the old keypoint at the signs
+// R_old_new * sign_k; k itself for 0 or a matrix that is no such permutation.
+int relabelledKeypoint(const Eigen::Matrix3d& R_old_new, int k);
+
 // Relative dimensions (height = 1) from any dimensions: (w / h, 1, d / h).
 Eigen::Vector3d relativeDimensions(const Eigen::Vector3d& dimensions);
 
