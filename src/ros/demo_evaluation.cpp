@@ -107,19 +107,19 @@ DemoSummary DemoEvaluation::summarise() const {
       Eigen::Isometry3d T_pred = fromPoseMsg(best->pose.pose);
       const Eigen::Matrix3d G = nearestLabelling(T_gt.linear(), T_pred.linear());
       T_gt.linear() = T_gt.linear() * G;
+      // The truth's metric dimensions in the labelling G (its height along the prediction's y).
+      const Eigen::Vector3d d_gt_old =
+          gt.metric_dimensions.y > 0
+              ? Eigen::Vector3d(gt.metric_dimensions.x, gt.metric_dimensions.y, gt.metric_dimensions.z)
+              : Eigen::Vector3d(gt.dimensions.x, gt.dimensions.y, gt.dimensions.z) * gt.scale_m;
+      const Eigen::Vector3d d_gt = G.cwiseAbs().transpose() * d_gt_old;
       // Up-to-scale predictions (height = 1) take the ground-truth height.
-      const double gt_height_m = gt.metric_dimensions.y > 0 ? gt.metric_dimensions.y : gt.dimensions.y * gt.scale_m;
+      const double gt_height_m = d_gt.y();
       if (!best->is_metric && gt_height_m > 0) T_pred.translation() *= gt_height_m;
       if (best->is_metric) {
         ++s.matched_metric;
         s.matched_support_plane += best->scale_source == TrackedCuboid::SCALE_SUPPORT_PLANE;
         const Eigen::Vector3d d_pred(best->metric_dimensions.x, best->metric_dimensions.y, best->metric_dimensions.z);
-        const Eigen::Vector3d d_gt_old = gt.metric_dimensions.y > 0
-                                             ? Eigen::Vector3d(gt.metric_dimensions.x, gt.metric_dimensions.y,
-                                                               gt.metric_dimensions.z)
-                                             : Eigen::Vector3d(gt.dimensions.x, gt.dimensions.y, gt.dimensions.z) *
-                                                   gt.scale_m;
-        const Eigen::Vector3d d_gt = G.cwiseAbs().transpose() * d_gt_old;
         d_err.push_back((d_pred - d_gt).cwiseAbs().cwiseQuotient(d_gt.cwiseMax(1e-9)).maxCoeff());
       }
       const double e = (T_pred.translation() - T_gt.translation()).norm();
