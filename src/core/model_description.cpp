@@ -84,17 +84,7 @@ class Reader {
     if (!node.isInt() && !node.isReal()) return setProblem(std::string("'") + key + "' must be a number"), 0.0;
     return double(node);
   }
-  std::array<double, 3> triple(const char* key) {
-    std::array<double, 3> v{{0.0, 0.0, 0.0}};
-    cv::FileNode node = need(key);
-    if (node.empty()) return v;
-    if (!node.isSeq() || node.size() != 3) return setProblem(std::string("'") + key + "' must be a list of 3 numbers"), v;
-    for (int i = 0; i < 3; ++i) {
-      if (!node[i].isInt() && !node[i].isReal()) return setProblem(std::string("'") + key + "' must be a list of 3 numbers"), v;
-      v[i] = double(node[i]);
-    }
-    return v;
-  }
+  // A list of exactly `count` numbers (empty on a problem).
   std::vector<double> numbers(const char* key, size_t count) {
     std::vector<double> v;
     cv::FileNode node = need(key);
@@ -102,10 +92,14 @@ class Reader {
     const std::string why = std::string("'") + key + "' must be a list of " + std::to_string(count) + " numbers";
     if (!node.isSeq() || node.size() != count) return setProblem(why), v;
     for (const cv::FileNode& item : node) {
-      if ((!item.isInt() && !item.isReal()) || !std::isfinite(double(item))) return setProblem(why), v;
+      if (!item.isInt() && !item.isReal()) return setProblem(why), std::vector<double>();
       v.push_back(double(item));
     }
     return v;
+  }
+  std::array<double, 3> triple(const char* key) {
+    const std::vector<double> v = numbers(key, 3);
+    return v.size() == 3 ? std::array<double, 3>{{v[0], v[1], v[2]}} : std::array<double, 3>{{0.0, 0.0, 0.0}};
   }
   std::vector<std::string> names(const char* key) {
     std::vector<std::string> out;
@@ -184,6 +178,10 @@ std::string validateModelDescription(const ModelDescription& d) {
     if (!(d.std[c] > 0.0) || !std::isfinite(d.std[c])) return "'std' must hold 3 numbers > 0";
   }
   if (!(d.uncertainty_lambda > 0.0)) return "'uncertainty_lambda' must be > 0";
+  if (const auto& w = d.confidence_weights;
+      w && !(std::isfinite(w->score) && std::isfinite(w->shape) && std::isfinite(w->fit) && std::isfinite(w->hits) &&
+             std::isfinite(w->bias)))
+    return "'confidence_weights' must hold finite numbers";
 
   // Inputs: exactly the architecture's set, each once.
   std::vector<std::string> expected = {input::kImage};
