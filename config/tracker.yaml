@@ -104,8 +104,10 @@ core:
   use_kalman_filter: true      # Kalman filter on the corners (SPEC 4.5)
   use_dimension_filter: true   # Bayesian filter on the dimensions (SPEC 4.6)
   relabel_half_turn: true      # a detection with front and back swapped against its track is relabelled before the update
-  relabel_quarter_turn: false  # ... and one a quarter turn about up from it (x and z swapped); a model with canonical corner labels turns it on
-  half_turn_track_after: 3     # ... but after that many in a row the track is turned instead (0: never)
+  # The next two follow the model's corner labels unless set here: annotated
+  # labels false and 3, canonical labels (models/box.yaml) true and 0.
+  # relabel_quarter_turn: false  # ... and one a quarter turn about up from it (x and z swapped)
+  # half_turn_track_after: 3     # ... but after that many in a row the track is turned instead (0: never)
   new_thresh: 0.3              # a detection starts a track above this score
   max_age: 5                   # frames a track coasts unmatched before it dies
   confirm_hits: 2              # matched frames before a track is CONFIRMED (before, a track with confident corners is published as TENTATIVE)

@@ -153,10 +153,10 @@ int ModelDescription::inputChannels(const std::string& input_name) {
 
 CoreParams paramsForModel(CoreParams params, const ModelDescription& description) {
   if (description.corner_labels == CornerLabels::kCanonical) {
-    params.half_turn_track_after = 0;
-    params.relabel_quarter_turn = true;
+    if (params.from_model.half_turn_track_after) params.half_turn_track_after = 0;
+    if (params.from_model.relabel_quarter_turn) params.relabel_quarter_turn = true;
   }
-  if (params.confidence_from_model && description.confidence_weights)
+  if (params.from_model.confidence && description.confidence_weights)
     params.confidence = *description.confidence_weights;
   return params;
 }

@@ -47,10 +47,12 @@ void readCoreParams(const ros::NodeHandle& core, CoreParams* p) {
   read(core, "confidence_w_fit", &p->confidence.fit);
   read(core, "confidence_w_hits", &p->confidence.hits);
   read(core, "confidence_bias", &p->confidence.bias);
-  // Any of them set: the user's weights, not the model description's.
+  // Any of them set: the user's values, not the model description's.
   for (const char* name : {"confidence_w_score", "confidence_w_shape", "confidence_w_fit", "confidence_w_hits",
                            "confidence_bias"})
-    if (core.hasParam(name)) p->confidence_from_model = false;
+    if (core.hasParam(name)) p->from_model.confidence = false;
+  if (core.hasParam("relabel_quarter_turn")) p->from_model.relabel_quarter_turn = false;
+  if (core.hasParam("half_turn_track_after")) p->from_model.half_turn_track_after = false;
   read(core, "pnp_min_corners", &p->pnp_min_corners);
   read(core, "pnp_epnp_below", &p->pnp_epnp_below);
   read(core, "pnp_retry_rms_px", &p->pnp_retry_rms_px);

@@ -165,12 +165,18 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--sim-false-peak") r.sim.false_peak_probability = std::stod(value());
     else if (a == "--process-noise") r.core.process_noise_px2 = std::stod(value());
     else if (a == "--relabel") r.core.relabel_half_turn = std::stoi(value()) != 0;
-    else if (a == "--relabel-quarter") r.core.relabel_quarter_turn = std::stoi(value()) != 0;
-    else if (a == "--half-turn-track-after") r.core.half_turn_track_after = std::stoi(value());
+    else if (a == "--relabel-quarter") {
+      r.core.relabel_quarter_turn = std::stoi(value()) != 0;
+      r.core.from_model.relabel_quarter_turn = false;  // over the model description's corner labels
+    }
+    else if (a == "--half-turn-track-after") {
+      r.core.half_turn_track_after = std::stoi(value());
+      r.core.from_model.half_turn_track_after = false;
+    }
     else if (a == "--refine-dims") r.core.pnp_refine_dimensions = std::stoi(value()) != 0;
     else if (a == "--confidence-weights") {
       r.core.confidence = confidenceWeightsFrom(value());
-      r.core.confidence_from_model = false;  // over the model description's own
+      r.core.from_model.confidence = false;  // over the model description's own
     }
     else if (a == "--dimension-filter") r.core.use_dimension_filter = std::stoi(value()) != 0;
     else if (a == "--vis-thresh") r.core.vis_thresh = std::stod(value());

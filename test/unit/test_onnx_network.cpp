@@ -106,6 +106,18 @@ TEST(ModelDescriptionTest, CanonicalCornerLabelsStopTheTrackTurning) {
   const CoreParams annotated = paramsForModel(params, d);
   EXPECT_EQ(annotated.half_turn_track_after, params.half_turn_track_after);
   EXPECT_FALSE(annotated.relabel_quarter_turn);
+
+  // What the user set stays, each field on its own.
+  d.corner_labels = CornerLabels::kCanonical;
+  CoreParams user = params;
+  user.relabel_quarter_turn = false;
+  user.from_model.relabel_quarter_turn = false;
+  const CoreParams kept = paramsForModel(user, d);
+  EXPECT_FALSE(kept.relabel_quarter_turn);
+  EXPECT_EQ(kept.half_turn_track_after, 0);
+  user.half_turn_track_after = 5;
+  user.from_model.half_turn_track_after = false;
+  EXPECT_EQ(paramsForModel(user, d).half_turn_track_after, 5);
 }
 
 // 'confidence_weights' (fitted for the network) replace the tracker's weights,
@@ -132,7 +144,7 @@ TEST(ModelDescriptionTest, ConfidenceWeightsComeWithTheModelUnlessTheUserSetsThe
   EXPECT_DOUBLE_EQ(model.confidence.bias, -6.5);
   CoreParams user;
   user.confidence = ConfidenceWeights{1, 0, 0, 0, 0};
-  user.confidence_from_model = false;
+  user.from_model.confidence = false;
   EXPECT_DOUBLE_EQ(paramsForModel(user, d).confidence.score, 1.0);
   EXPECT_DOUBLE_EQ(paramsForModel(user, d).confidence.bias, 0.0);
 

@@ -74,8 +74,8 @@ struct ModelDescription {
 // went round the box, not that the track was born turned: the track is never
 // turned to agree (half_turn_track_after = 0); detections are relabelled to the
 // track's labels, a quarter turn too (relabel_quarter_turn), so its frame stays
-// on the box. The description's confidence_weights replace params.confidence
-// unless the user set those (confidence_from_model false).
+// on the box. The description's confidence_weights replace params.confidence.
+// Each of the three only where the user did not set it (params.from_model).
 CoreParams paramsForModel(CoreParams params, const ModelDescription& description);
 
 // Checks every rule of docs/model_description.md. Returns "" when valid, else the

@@ -85,9 +85,13 @@ struct CoreParams {
   // there 0.7135 (score x exp(-shape std)) -> 0.7299; on the 48 held-out scenes
   // 0.6976 -> 0.7224 (models/box_synthetic.md).
   ConfidenceWeights confidence;
-  // A model description's own confidence_weights (fitted for that network)
-  // replace `confidence` (paramsForModel); false once the user sets them.
-  bool confidence_from_model = true;
+  // Which of the above a model description may set (paramsForModel): true
+  // until the user sets them (node parameter present, or a command-line flag).
+  struct FromModel {
+    bool confidence = true;             // its confidence_weights, fitted for that network
+    bool relabel_quarter_turn = true;   // on for canonical corner labels
+    bool half_turn_track_after = true;  // 0 for canonical corner labels
+  } from_model;
 
   // --- PnP (SPEC 3) ---
   int pnp_min_corners = 4;
