@@ -172,7 +172,7 @@ TEST(ResolutionTest, TheSimulatedNetworkGivesTheSameTracksAtEverySize) {
 TEST(ResolutionTest, TheShippedModelGivesTheSameTracksAtEverySize) {
   // A 16:9 frame is a band of the 4:3 view (the same corners, all inside it),
   // letterboxed with bars: another input for a trained network, and the
-  // shipped one reads its corners less well there (box_movenet_dr5: 1.34 x the
+  // shipped one reads its corners less well there (box_movenet_dr6: 1.38 x the
   // 4:3 error; open in the resolution issue). The bound keeps that from growing.
   expectTheSameTracksAtEverySize(runShippedModel, 1, 1.5);
 }
