@@ -95,6 +95,7 @@ int main(int argc, char** argv) {
   double hfov_deg = 0.0, frame_rate = 0.0, object_height_m = 0.0;
   int every = 1, max_frames = 0, threads = 0;
   bool frame_by_frame = false;
+  CoreParams core;  // the tracker's defaults (params.h); a few are options for trying them on a video
   opts.add_options()("help,h", "this help")(
       "input", po::value(&input)->required(), "video file (any FFmpeg format), image folder, or glob ('dir/*.png')")(
       "camera-info", po::value(&camera_info), "camera calibration YAML (camera_calibration's / camera_info_manager's)")(
@@ -110,7 +111,13 @@ int main(int argc, char** argv) {
       "frame-rate", po::value(&frame_rate)->default_value(0.0), "stamps of image inputs (default 30; videos: theirs)")(
       "object-height-m", po::value(&object_height_m)->default_value(0.0), "metric output with this height")(
       "overlay", po::value(&overlay)->default_value("avi"), "avi (overlay.avi, MJPG), frames (overlay/*.jpg), none")(
-      "threads", po::value(&threads)->default_value(0), "OpenCV threads (0: OpenCV's default)");
+      "threads", po::value(&threads)->default_value(0), "OpenCV threads (0: OpenCV's default)")(
+      "new-thresh", po::value(&core.new_thresh)->default_value(core.new_thresh),
+      "tracker: centre score that starts a track (node parameter core/new_thresh)")(
+      "vis-thresh", po::value(&core.vis_thresh)->default_value(core.vis_thresh),
+      "tracker: detections below this centre score are dropped (core/vis_thresh)")(
+      "confirm-hits", po::value(&core.confirm_hits)->default_value(core.confirm_hits),
+      "tracker: detections before a track is CONFIRMED (core/confirm_hits)");
   po::variables_map vm;
   try {
     po::store(po::parse_command_line(argc, argv, opts), vm);
@@ -120,6 +127,9 @@ int main(int argc, char** argv) {
     }
     po::notify(vm);
     if (every < 1) throw std::runtime_error("--every must be at least 1");
+    if (!(core.new_thresh >= 0.0 && core.new_thresh <= 1.0) || !(core.vis_thresh >= 0.0 && core.vis_thresh <= 1.0))
+      throw std::runtime_error("--new-thresh and --vis-thresh lie in [0, 1]");
+    if (core.confirm_hits < 1) throw std::runtime_error("--confirm-hits must be at least 1");
     if (overlay != "avi" && overlay != "frames" && overlay != "none")
       throw std::runtime_error("--overlay is avi, frames or none");
   } catch (const std::exception& e) {
@@ -150,6 +160,7 @@ int main(int argc, char** argv) {
   // 3. The network and the tracker.
   if (threads > 0) cv::setNumThreads(threads);
   PipelineConfig config;
+  config.core = core;
   config.model_path = model;
   config.description_path = description.empty() ? fs::path(model).replace_extension(".yaml").string() : description;
   config.use_prior_heatmaps = !frame_by_frame;

@@ -201,6 +201,22 @@ TEST_F(RealCube, TrackVideoRunsEndToEnd) {
                 &log),
             1);
   EXPECT_NE(log.find("description"), std::string::npos) << log;
+
+  // The tracker's options reach the tracker: no score is above 1, so no track
+  // is born (the default 0.3 tracks the cube in these frames, above).
+  ASSERT_EQ(run(tool + " --input " + kSequence + "/images --intrinsics " + intrinsics +
+                    " --max-frames 10 --overlay none --new-thresh 1 --output " + out.string(),
+                &log),
+            0)
+      << log;
+  std::ifstream unborn(out / "tracks.csv");
+  int unborn_rows = -1;  // the header
+  for (std::string line; std::getline(unborn, line);) ++unborn_rows;
+  EXPECT_EQ(unborn_rows, 0);
+  EXPECT_EQ(run(tool + " --input " + kSequence + "/images --hfov-deg 60 --new-thresh 1.5 --output " + out.string(),
+                &log),
+            2);
+  EXPECT_NE(log.find("--new-thresh"), std::string::npos) << log;
   fs::remove_all(out);
 }
 
