@@ -135,11 +135,7 @@ bool loadNodeParams(const ros::NodeHandle& pnh, NodeParams* p, std::string* erro
   if (!(p->support_min_angle_deg >= 0.0 && p->support_min_angle_deg < 90.0))
     return fail(error, "support_min_angle_deg must be in [0, 90) deg");
   if (!(p->marker_lifetime_s >= 0.0)) return fail(error, "marker_lifetime must be >= 0 s");
-  const CoreParams& c = p->pipeline.core;
-  if (c.max_detections < 1 || c.max_age < 0 || c.pnp_min_corners < 4 || c.hm_hp_window < 1)
-    return fail(error, "core: max_detections >= 1, max_age >= 0, pnp_min_corners >= 4, hm_hp_window >= 1 required");
-  if (!(c.vis_thresh >= 0.0 && c.vis_thresh <= 1.0) || !(c.new_thresh >= 0.0 && c.new_thresh <= 1.0))
-    return fail(error, "vis_thresh and new_thresh must lie in [0, 1]");
+  if (const char* core_error = coreParamsError(p->pipeline.core)) return fail(error, core_error);
   return true;
 }
 

@@ -127,9 +127,8 @@ int main(int argc, char** argv) {
     }
     po::notify(vm);
     if (every < 1) throw std::runtime_error("--every must be at least 1");
-    if (!(core.new_thresh >= 0.0 && core.new_thresh <= 1.0) || !(core.vis_thresh >= 0.0 && core.vis_thresh <= 1.0))
-      throw std::runtime_error("--new-thresh and --vis-thresh lie in [0, 1]");
-    if (core.confirm_hits < 1) throw std::runtime_error("--confirm-hits must be at least 1");
+    if (const char* core_error = coreParamsError(core))
+      throw std::runtime_error(std::string(core_error) + " (--new-thresh, --vis-thresh, --confirm-hits)");
     if (overlay != "avi" && overlay != "frames" && overlay != "none")
       throw std::runtime_error("--overlay is avi, frames or none");
   } catch (const std::exception& e) {

@@ -125,4 +125,15 @@ inline CoreParams inImagePx(const CoreParams& input_px_params, double image_px_p
   return p;
 }
 
+// What every front end (the node, the tools) checks before running: nullptr
+// when the values can run, else the one message to show.
+inline const char* coreParamsError(const CoreParams& c) {
+  if (c.max_detections < 1 || c.max_age < 0 || c.pnp_min_corners < 4 || c.hm_hp_window < 1)
+    return "core: max_detections >= 1, max_age >= 0, pnp_min_corners >= 4, hm_hp_window >= 1 required";
+  if (!(c.vis_thresh >= 0.0 && c.vis_thresh <= 1.0) || !(c.new_thresh >= 0.0 && c.new_thresh <= 1.0))
+    return "vis_thresh and new_thresh must lie in [0, 1]";
+  if (c.confirm_hits < 1) return "confirm_hits must be >= 1";
+  return nullptr;
+}
+
 }  // namespace centerpose_track
