@@ -158,6 +158,12 @@ CoreParams paramsForModel(CoreParams params, const ModelDescription& description
   }
   if (params.from_model.confidence && description.confidence_weights)
     params.confidence = *description.confidence_weights;
+  if (params.from_model.process_noise && description.process_noise_px2)
+    params.process_noise_px2 = *description.process_noise_px2;
+  if (params.from_model.pnp_min_confidence && description.pnp_min_confidence)
+    params.pnp_min_confidence = *description.pnp_min_confidence;
+  if (params.from_model.output_min_mean_confidence && description.output_min_mean_confidence)
+    params.output_min_mean_confidence = *description.output_min_mean_confidence;
   return params;
 }
 
@@ -182,6 +188,12 @@ std::string validateModelDescription(const ModelDescription& d) {
       w && !(std::isfinite(w->score) && std::isfinite(w->shape) && std::isfinite(w->fit) && std::isfinite(w->hits) &&
              std::isfinite(w->bias)))
     return "'confidence_weights' must hold finite numbers";
+  if (d.process_noise_px2 && !(*d.process_noise_px2 > 0.0 && std::isfinite(*d.process_noise_px2)))
+    return "'process_noise_px2' must be a finite number > 0";
+  for (const auto& k : {std::make_pair("pnp_min_confidence", d.pnp_min_confidence),
+                        std::make_pair("output_min_mean_confidence", d.output_min_mean_confidence)})
+    if (k.second && !(*k.second >= 0.0 && *k.second <= 1.0))
+      return std::string("'") + k.first + "' must lie in [0, 1]";
 
   // Inputs: exactly the architecture's set, each once.
   std::vector<std::string> expected = {input::kImage};
@@ -289,6 +301,10 @@ bool loadModelDescription(const std::string& path, ModelDescription* description
     const std::vector<double> w = read.numbers("confidence_weights", 5);  // score, shape, fit, hits, bias
     if (w.size() == 5) d.confidence_weights = ConfidenceWeights{w[0], w[1], w[2], w[3], w[4]};
   }
+  for (auto& key : {std::make_pair("process_noise_px2", &d.process_noise_px2),
+                    std::make_pair("pnp_min_confidence", &d.pnp_min_confidence),
+                    std::make_pair("output_min_mean_confidence", &d.output_min_mean_confidence)})
+    if (read.has(key.first)) *key.second = read.number(key.first);
   if (!read.problem().empty()) return fail(read.problem());
 
   if (architecture == "centerpose_track") {

@@ -53,6 +53,9 @@ void readCoreParams(const ros::NodeHandle& core, CoreParams* p) {
     if (core.hasParam(name)) p->from_model.confidence = false;
   if (core.hasParam("relabel_quarter_turn")) p->from_model.relabel_quarter_turn = false;
   if (core.hasParam("half_turn_track_after")) p->from_model.half_turn_track_after = false;
+  if (core.hasParam("process_noise_px2")) p->from_model.process_noise = false;
+  if (core.hasParam("pnp_min_confidence")) p->from_model.pnp_min_confidence = false;
+  if (core.hasParam("output_min_mean_confidence")) p->from_model.output_min_mean_confidence = false;
   read(core, "pnp_min_corners", &p->pnp_min_corners);
   read(core, "pnp_epnp_below", &p->pnp_epnp_below);
   read(core, "pnp_retry_rms_px", &p->pnp_retry_rms_px);

@@ -54,10 +54,15 @@ void usage() {
          "  --noisy-trans-m M     translation std per axis (default 0.03)\n"
          "  --noisy-seed S        (default 7)\n"
          " tracker (CoreParams, SPEC 4; defaults as in params.h):\n"
-         "  --process-noise PX2   Kalman process noise Q [network-input px^2]\n"
+         "  --process-noise PX2   Kalman process noise Q [network-input px^2] (default: the model\n"
+         "                        description's, else 0.032)\n"
          "  --relabel 0|1         relabel detections turned half a turn against their track (default 1)\n"
          "  --half-turn-track-after N  turn the track instead after N such detections in a row (default 3; 0: never)\n"
          "  --refine-dims 0|1     width and depth refined with the pose (default 0)\n"
+         "  --output-min-confidence K  the output gate: tracks out above this mean corner confidence\n"
+         "                        (default: the model description's, else 0.25)\n"
+         "  --pnp-min-confidence K  corners below this confidence are left out of a track's PnP\n"
+         "                        (default: the model description's, else 0.15)\n"
          "  --confidence-weights S,D,F,H,B  the confidence model's weights (score, shape, fit, hits,\n"
          "                        bias; default the tracker's; 1,0,0,0,0: the detection score alone)\n"
          "  --dimension-filter 0|1  fused dimensions of the track, or the last detection's (default 1)\n"
@@ -163,7 +168,10 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--sim-miss") r.sim.miss_probability = std::stod(value());
     else if (a == "--sim-corner-miss") r.sim.heatmap_corner_miss_probability = std::stod(value());
     else if (a == "--sim-false-peak") r.sim.false_peak_probability = std::stod(value());
-    else if (a == "--process-noise") r.core.process_noise_px2 = std::stod(value());
+    else if (a == "--process-noise") {
+      r.core.process_noise_px2 = std::stod(value());
+      r.core.from_model.process_noise = false;  // over the model description's tuned value
+    }
     else if (a == "--relabel") r.core.relabel_half_turn = std::stoi(value()) != 0;
     else if (a == "--relabel-quarter") {
       r.core.relabel_quarter_turn = std::stoi(value()) != 0;
@@ -174,6 +182,14 @@ bool parseArgs(int argc, char** argv, Options* o) {
       r.core.from_model.half_turn_track_after = false;
     }
     else if (a == "--refine-dims") r.core.pnp_refine_dimensions = std::stoi(value()) != 0;
+    else if (a == "--output-min-confidence") {
+      r.core.output_min_mean_confidence = std::stod(value());
+      r.core.from_model.output_min_mean_confidence = false;
+    }
+    else if (a == "--pnp-min-confidence") {
+      r.core.pnp_min_confidence = std::stod(value());
+      r.core.from_model.pnp_min_confidence = false;
+    }
     else if (a == "--confidence-weights") {
       r.core.confidence = confidenceWeightsFrom(value());
       r.core.from_model.confidence = false;  // over the model description's own

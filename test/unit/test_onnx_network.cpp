@@ -158,6 +158,50 @@ TEST(ModelDescriptionTest, ConfidenceWeightsComeWithTheModelUnlessTheUserSetsThe
   }
 }
 
+// The tracker constants a description tuned for its network replace the
+// defaults, each unless the user set it; out-of-range values are refused.
+TEST(ModelDescriptionTest, TunedTrackerConstantsComeWithTheModelUnlessTheUserSetsThem) {
+  std::string error;
+  const CoreParams defaults;
+  ModelDescription plain;
+  ASSERT_TRUE(loadModelDescription(kData + "tiny_cpt.yaml", &plain, &error)) << error;
+  const CoreParams untouched = paramsForModel(defaults, plain);
+  EXPECT_DOUBLE_EQ(untouched.process_noise_px2, defaults.process_noise_px2);
+  EXPECT_DOUBLE_EQ(untouched.output_min_mean_confidence, defaults.output_min_mean_confidence);
+
+  const std::string path = writeTemp(
+      "tuned.yaml", mutated("tiny_cpt", "channel_order",
+                            "channel_order: bgr\nprocess_noise_px2: 0.32\npnp_min_confidence: 0.05\n"
+                            "output_min_mean_confidence: 0.1"));
+  ModelDescription d;
+  ASSERT_TRUE(loadModelDescription(path, &d, &error)) << error;
+  const CoreParams model = paramsForModel(defaults, d);
+  EXPECT_DOUBLE_EQ(model.process_noise_px2, 0.32);
+  EXPECT_DOUBLE_EQ(model.pnp_min_confidence, 0.05);
+  EXPECT_DOUBLE_EQ(model.output_min_mean_confidence, 0.1);
+  CoreParams user;
+  user.process_noise_px2 = 2.0;
+  user.from_model.process_noise = false;
+  user.output_min_mean_confidence = 0.5;
+  user.from_model.output_min_mean_confidence = false;
+  const CoreParams kept = paramsForModel(user, d);
+  EXPECT_DOUBLE_EQ(kept.process_noise_px2, 2.0);
+  EXPECT_DOUBLE_EQ(kept.output_min_mean_confidence, 0.5);
+  EXPECT_DOUBLE_EQ(kept.pnp_min_confidence, 0.05);  // not set by the user: the model's
+
+  for (const auto& bad : {std::make_pair("process_noise_px2: 0", "'process_noise_px2' must be a finite number > 0"),
+                          std::make_pair("process_noise_px2: x", "'process_noise_px2' must be a number"),
+                          std::make_pair("pnp_min_confidence: 1.5", "'pnp_min_confidence' must lie in [0, 1]"),
+                          std::make_pair("output_min_mean_confidence: -0.1",
+                                         "'output_min_mean_confidence' must lie in [0, 1]")}) {
+    const std::string bad_path =
+        writeTemp("bad_tuned.yaml", mutated("tiny_cpt", "channel_order", std::string("channel_order: bgr\n") + bad.first));
+    ModelDescription b;
+    EXPECT_FALSE(loadModelDescription(bad_path, &b, &error)) << bad.first;
+    expectContains(error, bad.second);
+  }
+}
+
 TEST(ModelDescriptionTest, ReadsANonSquareInput) {
   ModelDescription d;
   std::string error;

@@ -11,6 +11,7 @@
 #include <tuple>
 #include <vector>
 
+#include "centerpose_track/core/model_description.h"
 #include "tracker_simulation.h"
 
 using namespace centerpose_track;
@@ -194,40 +195,48 @@ TEST(TrackerTest, NonFiniteDetectionsNeverGiveNonFiniteTracks) {
 // The output gate (SPEC 4.7): a box with good corners is out from its first
 // frame (tentative until confirm_hits), one whose corners are uncertain (the
 // wrong boxes of a confused network) stays out while they are, and the same
-// holds for the same scene in pixels twice as large (the gate reads input px).
+// holds for the same scene in pixels twice as large (the gate reads input px),
+// with the tracker's defaults and with the constants the shipped model's
+// description tunes (a lower gate, models/box.yaml).
 TEST(TrackerTest, AGoodTrackIsOutAtOnceAndAnUncertainOneStaysOut) {
   int a, b;
   const SimObject object = crossingScene(5, &a, &b)[0];
-  for (int zoom : {1, 2}) {
-    SCOPED_TRACE("zoom " + std::to_string(zoom));
-    CameraIntrinsics cam = testCamera();
-    cam.width *= zoom, cam.height *= zoom, cam.fx *= zoom, cam.fy *= zoom, cam.cx *= zoom, cam.cy *= zoom;
-    const Letterbox letterbox(cam.width, cam.height, 512);
-    for (double sigma_input_px : {1.2, 20.0}) {
-      Noise noise;
-      noise.corner_px = sigma_input_px / letterbox.inputPerImagePx();
-      noise.tracking_px *= zoom;
-      Tracker tracker{CoreParams()};
-      std::mt19937 rng(5);
-      int first_out = -1, frames_out = 0;
-      for (int f = 1; f <= 8; ++f) {
-        const std::vector<Track>& tracks = tracker.step({simulateDetection(cam, object, f, noise, true, rng)}, cam,
-                                                        letterbox);
-        ASSERT_EQ(tracks.size(), 1u);
+  ModelDescription shipped;
+  std::string error;
+  ASSERT_TRUE(loadModelDescription(std::string(CPT_SOURCE_DIR) + "/models/box.yaml", &shipped, &error)) << error;
+  const CoreParams shipped_params = paramsForModel(CoreParams(), shipped);
+  for (const CoreParams& params : {CoreParams(), shipped_params}) {
+    for (int zoom : {1, 2}) {
+      SCOPED_TRACE("zoom " + std::to_string(zoom) + ", gate " + std::to_string(params.output_min_mean_confidence));
+      CameraIntrinsics cam = testCamera();
+      cam.width *= zoom, cam.height *= zoom, cam.fx *= zoom, cam.fy *= zoom, cam.cx *= zoom, cam.cy *= zoom;
+      const Letterbox letterbox(cam.width, cam.height, 512);
+      for (double sigma_input_px : {1.2, 20.0}) {
+        Noise noise;
+        noise.corner_px = sigma_input_px / letterbox.inputPerImagePx();
+        noise.tracking_px *= zoom;
+        Tracker tracker{params};
+        std::mt19937 rng(5);
+        int first_out = -1, frames_out = 0;
+        for (int f = 1; f <= 8; ++f) {
+          const std::vector<Track>& tracks = tracker.step({simulateDetection(cam, object, f, noise, true, rng)}, cam,
+                                                          letterbox);
+          ASSERT_EQ(tracks.size(), 1u);
+          if (sigma_input_px < 2.0) {
+            ASSERT_TRUE(tracks[0].pose.valid) << "frame " << f;
+          }
+          EXPECT_EQ(tracks[0].state, f < CoreParams().confirm_hits ? TrackState::kTentative : TrackState::kConfirmed);
+          if (tracks[0].output) {
+            ++frames_out;
+            if (first_out < 0) first_out = f;
+          }
+        }
         if (sigma_input_px < 2.0) {
-          ASSERT_TRUE(tracks[0].pose.valid) << "frame " << f;
+          EXPECT_EQ(first_out, 1) << "good corners: out from the first frame";
+          EXPECT_EQ(frames_out, 8);
+        } else {
+          EXPECT_EQ(frames_out, 0) << "uncertain corners: never out";
         }
-        EXPECT_EQ(tracks[0].state, f < CoreParams().confirm_hits ? TrackState::kTentative : TrackState::kConfirmed);
-        if (tracks[0].output) {
-          ++frames_out;
-          if (first_out < 0) first_out = f;
-        }
-      }
-      if (sigma_input_px < 2.0) {
-        EXPECT_EQ(first_out, 1) << "good corners: out from the first frame";
-        EXPECT_EQ(frames_out, 8);
-      } else {
-        EXPECT_EQ(frames_out, 0) << "uncertain corners: never out";
       }
     }
   }

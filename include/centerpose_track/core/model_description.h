@@ -57,6 +57,11 @@ struct ModelDescription {
   // The published confidence's weights fitted for this network
   // ('confidence_weights: [score, shape, fit, hits, bias]', scripts/fit_confidence.py).
   std::optional<ConfidenceWeights> confidence_weights;
+  // Tracker constants tuned for this network on tuning scenes (optional keys of
+  // the same names as CoreParams' fields and the node's core/ parameters).
+  std::optional<double> process_noise_px2;           // [input px^2], > 0
+  std::optional<double> pnp_min_confidence;          // [k], 0..1
+  std::optional<double> output_min_mean_confidence;  // [k], 0..1
 
   bool hasSparseHeads() const { return !front_model.empty() && !sparse_heads.empty(); }
 
@@ -74,8 +79,10 @@ struct ModelDescription {
 // went round the box, not that the track was born turned: the track is never
 // turned to agree (half_turn_track_after = 0); detections are relabelled to the
 // track's labels, a quarter turn too (relabel_quarter_turn), so its frame stays
-// on the box. The description's confidence_weights replace params.confidence.
-// Each of the three only where the user did not set it (params.from_model).
+// on the box. The description's confidence_weights replace params.confidence,
+// and its tuned tracker constants (process_noise_px2, pnp_min_confidence,
+// output_min_mean_confidence) the defaults. Each only where the user did not set
+// it (params.from_model).
 CoreParams paramsForModel(CoreParams params, const ModelDescription& description);
 
 // Checks every rule of docs/model_description.md. Returns "" when valid, else the

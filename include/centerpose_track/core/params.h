@@ -69,13 +69,17 @@ struct CoreParams {
   // it: on held-out rendered hand-held sequences with the simulated network,
   // 1.0 / 0.1 / 0.05 / 0.01 image px^2 at 320 x 240 gave 2D error 0.0047 /
   // 0.0044 / 0.0046 / 0.0064 and consistency 0.78 / 0.83 / 0.84 / 0.87: 0.05
-  // balances smoothing and lag. [input px^2]: 0.05 x 0.8^2.
+  // balances smoothing and lag. [input px^2]: 0.05 x 0.8^2. A model description
+  // may carry its own (models/box.yaml: 0.32, tuned with that network, whose
+  // filter lagged its corners at this value on fast camera motions).
   double process_noise_px2 = 0.032;
   // Corner confidence k = max(1 - c^((a - sigma)/(a - b)), 0) (SPEC 4.7), sigma
   // the filter's corner std. a, b [input px]: SPEC's 9 and 3 image px x 0.8.
   double confidence_a = 7.2;
   double confidence_b = 2.4;
   double confidence_c = 0.15;        // [0..1]
+  // The next two may come from the model description too: a network whose
+  // corner stds are honest but larger keeps a new track out for more frames.
   double pnp_min_confidence = 0.15;  // corners with k below are left out of PnP [k]
   double output_min_mean_confidence = 0.25;  // tracks output only above this mean k
   // Track::confidence (boxConfidence; not in the paper): how likely the box is
@@ -91,6 +95,11 @@ struct CoreParams {
     bool confidence = true;             // its confidence_weights, fitted for that network
     bool relabel_quarter_turn = true;   // on for canonical corner labels
     bool half_turn_track_after = true;  // 0 for canonical corner labels
+    // Tracker constants the description tuned for its network (they depend on
+    // how good and how calibrated its corners and tracking offsets are).
+    bool process_noise = true;
+    bool pnp_min_confidence = true;
+    bool output_min_mean_confidence = true;
   } from_model;
 
   // --- PnP (SPEC 3) ---
