@@ -23,7 +23,7 @@ BIN=$WS/devel/lib/centerpose_track
 if [ $# -eq 0 ]; then
   set -- "renders only (the first model)=$REPO/models/box_synthetic.onnx" \
          "randomised renders alone=$REPO/training/runs/box_tiny_dr/export/box_tiny_dr.onnx" \
-         "pretrained features, first renders=$REPO/training/runs/box_movenet_r0/export/box_movenet_r0.onnx" \
+         "pretrained features, first renders=$REPO/training/runs/box_movenet_r1/export/box_movenet_r1.onnx" \
          "both (shipped)=$REPO/models/box.onnx"
 fi
 mkdir -p "$OUT"
