@@ -112,11 +112,11 @@ core:
   max_age: 5                   # frames a track coasts unmatched before it dies
   confirm_hits: 2              # matched frames before a track is CONFIRMED (before, a track with confident corners is published as TENTATIVE)
   velocity_variance_px2: 12.8  # R of the corner velocity measurement [input px^2]
-  # The three marked (*) take the model description's tuned value unless set
+  # Those marked (*) take the model description's tuned value unless set
   # here (models/box.yaml); the defaults shown are the tracker's own.
   # process_noise_px2: 0.032   # (*) Kalman process noise Q (position, velocity) [input px^2]; lower = smoother for a static scene and steady camera, higher = follows a fast camera
-  confidence_a: 7.2            # corner confidence k(sigma) (SPEC 4.7): k = 0 at a [input px]
-  confidence_b: 2.4            #   k = 1 - c at b [input px]
+  # confidence_a: 7.2          # (*) corner confidence k(sigma) (SPEC 4.7): k = 0 at a [input px]
+  # confidence_b: 2.4          # (*)   k = 1 - c at b [input px] (set both or neither)
   confidence_c: 0.15
   # pnp_min_confidence: 0.15   # (*) corners below this k are left out of PnP
   # output_min_mean_confidence: 0.25  # (*) a track is published only above this mean k

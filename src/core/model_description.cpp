@@ -160,6 +160,10 @@ CoreParams paramsForModel(CoreParams params, const ModelDescription& description
     params.confidence = *description.confidence_weights;
   if (params.from_model.process_noise && description.process_noise_px2)
     params.process_noise_px2 = *description.process_noise_px2;
+  if (params.from_model.confidence_ab && description.confidence_a && description.confidence_b) {
+    params.confidence_a = *description.confidence_a;
+    params.confidence_b = *description.confidence_b;
+  }
   if (params.from_model.pnp_min_confidence && description.pnp_min_confidence)
     params.pnp_min_confidence = *description.pnp_min_confidence;
   if (params.from_model.output_min_mean_confidence && description.output_min_mean_confidence)
@@ -190,6 +194,10 @@ std::string validateModelDescription(const ModelDescription& d) {
     return "'confidence_weights' must hold finite numbers";
   if (d.process_noise_px2 && !(*d.process_noise_px2 > 0.0 && std::isfinite(*d.process_noise_px2)))
     return "'process_noise_px2' must be a finite number > 0";
+  if (d.confidence_a.has_value() != d.confidence_b.has_value())
+    return "'confidence_a' and 'confidence_b' come together";
+  if (d.confidence_a && !(*d.confidence_b > 0.0 && *d.confidence_a > *d.confidence_b && std::isfinite(*d.confidence_a)))
+    return "'confidence_a' and 'confidence_b' must be finite with confidence_a > confidence_b > 0";
   for (const auto& k : {std::make_pair("pnp_min_confidence", d.pnp_min_confidence),
                         std::make_pair("output_min_mean_confidence", d.output_min_mean_confidence)})
     if (k.second && !(*k.second >= 0.0 && *k.second <= 1.0))
@@ -302,6 +310,7 @@ bool loadModelDescription(const std::string& path, ModelDescription* description
     if (w.size() == 5) d.confidence_weights = ConfidenceWeights{w[0], w[1], w[2], w[3], w[4]};
   }
   for (auto& key : {std::make_pair("process_noise_px2", &d.process_noise_px2),
+                    std::make_pair("confidence_a", &d.confidence_a), std::make_pair("confidence_b", &d.confidence_b),
                     std::make_pair("pnp_min_confidence", &d.pnp_min_confidence),
                     std::make_pair("output_min_mean_confidence", &d.output_min_mean_confidence)})
     if (read.has(key.first)) *key.second = read.number(key.first);

@@ -54,6 +54,7 @@ void readCoreParams(const ros::NodeHandle& core, CoreParams* p) {
   if (core.hasParam("relabel_quarter_turn")) p->from_model.relabel_quarter_turn = false;
   if (core.hasParam("half_turn_track_after")) p->from_model.half_turn_track_after = false;
   if (core.hasParam("process_noise_px2")) p->from_model.process_noise = false;
+  if (core.hasParam("confidence_a") || core.hasParam("confidence_b")) p->from_model.confidence_ab = false;
   if (core.hasParam("pnp_min_confidence")) p->from_model.pnp_min_confidence = false;
   if (core.hasParam("output_min_mean_confidence")) p->from_model.output_min_mean_confidence = false;
   read(core, "pnp_min_corners", &p->pnp_min_corners);

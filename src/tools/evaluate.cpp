@@ -61,6 +61,8 @@ void usage() {
          "  --refine-dims 0|1     width and depth refined with the pose (default 0)\n"
          "  --output-min-confidence K  the output gate: tracks out above this mean corner confidence\n"
          "                        (default: the model description's, else 0.25)\n"
+         "  --confidence-ab A,B    corner confidence k(sigma) = 0 at A, 1 - c at B [input px]\n"
+         "                        (default: the model description's, else 7.2,2.4)\n"
          "  --pnp-min-confidence K  corners below this confidence are left out of a track's PnP\n"
          "                        (default: the model description's, else 0.15)\n"
          "  --confidence-weights S,D,F,H,B  the confidence model's weights (score, shape, fit, hits,\n"
@@ -185,6 +187,13 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--output-min-confidence") {
       r.core.output_min_mean_confidence = std::stod(value());
       r.core.from_model.output_min_mean_confidence = false;
+    }
+    else if (a == "--confidence-ab") {
+      const std::vector<std::string> ab = splitList(value());
+      if (ab.size() != 2) throw std::runtime_error("--confidence-ab A,B");
+      r.core.confidence_a = std::stod(ab[0]);
+      r.core.confidence_b = std::stod(ab[1]);
+      r.core.from_model.confidence_ab = false;
     }
     else if (a == "--pnp-min-confidence") {
       r.core.pnp_min_confidence = std::stod(value());

@@ -60,6 +60,7 @@ struct ModelDescription {
   // Tracker constants tuned for this network on tuning scenes (optional keys of
   // the same names as CoreParams' fields and the node's core/ parameters).
   std::optional<double> process_noise_px2;           // [input px^2], > 0
+  std::optional<double> confidence_a, confidence_b;  // [input px], a > b > 0, both or neither
   std::optional<double> pnp_min_confidence;          // [k], 0..1
   std::optional<double> output_min_mean_confidence;  // [k], 0..1
 
@@ -80,8 +81,8 @@ struct ModelDescription {
 // turned to agree (half_turn_track_after = 0); detections are relabelled to the
 // track's labels, a quarter turn too (relabel_quarter_turn), so its frame stays
 // on the box. The description's confidence_weights replace params.confidence,
-// and its tuned tracker constants (process_noise_px2, pnp_min_confidence,
-// output_min_mean_confidence) the defaults. Each only where the user did not set
+// and its tuned tracker constants (process_noise_px2, confidence_a and _b,
+// pnp_min_confidence, output_min_mean_confidence) the defaults. Each only where the user did not set
 // it (params.from_model).
 CoreParams paramsForModel(CoreParams params, const ModelDescription& description);
 

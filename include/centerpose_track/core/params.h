@@ -75,6 +75,7 @@ struct CoreParams {
   double process_noise_px2 = 0.032;
   // Corner confidence k = max(1 - c^((a - sigma)/(a - b)), 0) (SPEC 4.7), sigma
   // the filter's corner std. a, b [input px]: SPEC's 9 and 3 image px x 0.8.
+  // A model description may carry its own pair (a network's corner stds).
   double confidence_a = 7.2;
   double confidence_b = 2.4;
   double confidence_c = 0.15;        // [0..1]
@@ -98,6 +99,7 @@ struct CoreParams {
     // Tracker constants the description tuned for its network (they depend on
     // how good and how calibrated its corners and tracking offsets are).
     bool process_noise = true;
+    bool confidence_ab = true;  // confidence_a and confidence_b together
     bool pnp_min_confidence = true;
     bool output_min_mean_confidence = true;
   } from_model;
