@@ -20,7 +20,5 @@ corner_labels: canonical
 # Tracker constants tuned for this network (models/README.md, "Tracker constants"):
 # chosen on tuning scenes (seeds 800000.. at 320 x 240, 930000.. at 640 x 480 and 1280 x 720).
 process_noise_px2: 0.32
-confidence_a: 10.8
-confidence_b: 3.6
 pnp_min_confidence: 0.05
 output_min_mean_confidence: 0.1
