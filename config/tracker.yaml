@@ -113,7 +113,8 @@ core:
   confirm_hits: 2              # matched frames before a track is CONFIRMED (before, a track with confident corners is published as TENTATIVE)
   velocity_variance_px2: 12.8  # R of the corner velocity measurement [input px^2]
   # Those marked (*) take the model description's tuned value unless set
-  # here (models/box.yaml); the defaults shown are the tracker's own.
+  # here (docs/model_description.md; models/box.yaml carries none today);
+  # the defaults shown are the tracker's own.
   # process_noise_px2: 0.032   # (*) Kalman process noise Q (position, velocity) [input px^2]; lower = smoother for a static scene and steady camera, higher = follows a fast camera
   # confidence_a: 7.2          # (*) corner confidence k(sigma) (SPEC 4.7): k = 0 at a [input px]
   # confidence_b: 2.4          # (*)   k = 1 - c at b [input px] (set both or neither)

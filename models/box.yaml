@@ -17,8 +17,3 @@ outputs: {hm: 1, wh: 2, hps: 16, reg: 2, hm_hp: 8, hp_offset: 2, scale: 3, track
 front_model: box_front.onnx
 sparse_heads: [wh, hps, reg, hp_offset, scale, tracking, tracking_hp, hps_uncertainty, scale_uncertainty]
 corner_labels: canonical
-# Tracker constants tuned for this network (models/README.md, "Tracker constants"):
-# chosen on tuning scenes (seeds 800000.. at 320 x 240, 930000.. at 640 x 480 and 1280 x 720).
-process_noise_px2: 0.32
-pnp_min_confidence: 0.05
-output_min_mean_confidence: 0.1

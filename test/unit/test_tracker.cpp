@@ -11,7 +11,6 @@
 #include <tuple>
 #include <vector>
 
-#include "centerpose_track/core/model_description.h"
 #include "tracker_simulation.h"
 
 using namespace centerpose_track;
@@ -196,16 +195,16 @@ TEST(TrackerTest, NonFiniteDetectionsNeverGiveNonFiniteTracks) {
 // frame (tentative until confirm_hits), one whose corners are uncertain (the
 // wrong boxes of a confused network) stays out while they are, and the same
 // holds for the same scene in pixels twice as large (the gate reads input px),
-// with the tracker's defaults and with the constants the shipped model's
-// description tunes (a lower gate, models/box.yaml).
+// with the tracker's defaults and with the lower gate tried for the shipped
+// model (models/README.md, "Tracker constants").
 TEST(TrackerTest, AGoodTrackIsOutAtOnceAndAnUncertainOneStaysOut) {
   int a, b;
   const SimObject object = crossingScene(5, &a, &b)[0];
-  ModelDescription shipped;
-  std::string error;
-  ASSERT_TRUE(loadModelDescription(std::string(CPT_SOURCE_DIR) + "/models/box.yaml", &shipped, &error)) << error;
-  const CoreParams shipped_params = paramsForModel(CoreParams(), shipped);
-  for (const CoreParams& params : {CoreParams(), shipped_params}) {
+  CoreParams lower_gate;
+  lower_gate.process_noise_px2 = 0.32;
+  lower_gate.pnp_min_confidence = 0.05;
+  lower_gate.output_min_mean_confidence = 0.1;
+  for (const CoreParams& params : {CoreParams(), lower_gate}) {
     for (int zoom : {1, 2}) {
       SCOPED_TRACE("zoom " + std::to_string(zoom) + ", gate " + std::to_string(params.output_min_mean_confidence));
       CameraIntrinsics cam = testCamera();

@@ -70,8 +70,8 @@ struct CoreParams {
   // 1.0 / 0.1 / 0.05 / 0.01 image px^2 at 320 x 240 gave 2D error 0.0047 /
   // 0.0044 / 0.0046 / 0.0064 and consistency 0.78 / 0.83 / 0.84 / 0.87: 0.05
   // balances smoothing and lag. [input px^2]: 0.05 x 0.8^2. A model description
-  // may carry its own (models/box.yaml: 0.32, tuned with that network, whose
-  // filter lagged its corners at this value on fast camera motions).
+  // may carry its own (models/README.md, "Tracker constants": 0.32 followed the
+  // shipped network's corners better on fast camera motions, not shipped yet).
   double process_noise_px2 = 0.032;
   // Corner confidence k = max(1 - c^((a - sigma)/(a - b)), 0) (SPEC 4.7), sigma
   // the filter's corner std. a, b [input px]: SPEC's 9 and 3 image px x 0.8.
