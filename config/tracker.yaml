@@ -113,14 +113,15 @@ core:
   confirm_hits: 2              # matched frames before a track is CONFIRMED (before, a track with confident corners is published as TENTATIVE)
   velocity_variance_px2: 12.8  # R of the corner velocity measurement [input px^2]
   # Those marked (*) take the model description's tuned value unless set
-  # here (docs/model_description.md; models/box.yaml carries none today);
-  # the defaults shown are the tracker's own.
+  # here (docs/model_description.md; models/box.yaml carries process_noise_px2
+  # and output_min_score); the defaults shown are the tracker's own.
   # process_noise_px2: 0.032   # (*) Kalman process noise Q (position, velocity) [input px^2]; lower = smoother for a static scene and steady camera, higher = follows a fast camera
   # confidence_a: 7.2          # (*) corner confidence k(sigma) (SPEC 4.7): k = 0 at a [input px]
   # confidence_b: 2.4          # (*)   k = 1 - c at b [input px] (set both or neither)
   confidence_c: 0.15
   # pnp_min_confidence: 0.15   # (*) corners below this k are left out of PnP
   # output_min_mean_confidence: 0.25  # (*) a track is published only above this mean k
+  # output_min_score: 1.01     # (*) ... or, up to confirm_hits, while matched to a detection scoring at least this, its mean corner std within 2 x confidence_a (above 1: never)
   # The published confidence (ranks the boxes; not in the paper), a logistic model:
   # logit(c) = w_score logit(score) + w_shape log(shape std / value) + w_fit log(PnP error / box
   # diagonal) + w_hits log(matched frames) + bias, fitted by scripts/fit_confidence.py on tuning

@@ -17,3 +17,6 @@ outputs: {hm: 1, wh: 2, hps: 16, reg: 2, hm_hp: 8, hp_offset: 2, scale: 3, track
 front_model: box_front.onnx
 sparse_heads: [wh, hps, reg, hp_offset, scale, tracking, tracking_hp, hps_uncertainty, scale_uncertainty]
 corner_labels: canonical
+# Tracker constants tuned for this network on tuning scenes only (models/README.md, "Tracker constants").
+process_noise_px2: 0.32
+output_min_score: 0.6

@@ -168,6 +168,8 @@ CoreParams paramsForModel(CoreParams params, const ModelDescription& description
     params.pnp_min_confidence = *description.pnp_min_confidence;
   if (params.from_model.output_min_mean_confidence && description.output_min_mean_confidence)
     params.output_min_mean_confidence = *description.output_min_mean_confidence;
+  if (params.from_model.output_min_score && description.output_min_score)
+    params.output_min_score = *description.output_min_score;
   return params;
 }
 
@@ -199,7 +201,8 @@ std::string validateModelDescription(const ModelDescription& d) {
   if (d.confidence_a && !(*d.confidence_b > 0.0 && *d.confidence_a > *d.confidence_b && std::isfinite(*d.confidence_a)))
     return "'confidence_a' and 'confidence_b' must be finite with confidence_a > confidence_b > 0";
   for (const auto& k : {std::make_pair("pnp_min_confidence", d.pnp_min_confidence),
-                        std::make_pair("output_min_mean_confidence", d.output_min_mean_confidence)})
+                        std::make_pair("output_min_mean_confidence", d.output_min_mean_confidence),
+                        std::make_pair("output_min_score", d.output_min_score)})
     if (k.second && !(*k.second >= 0.0 && *k.second <= 1.0))
       return std::string("'") + k.first + "' must lie in [0, 1]";
 
@@ -312,7 +315,8 @@ bool loadModelDescription(const std::string& path, ModelDescription* description
   for (auto& key : {std::make_pair("process_noise_px2", &d.process_noise_px2),
                     std::make_pair("confidence_a", &d.confidence_a), std::make_pair("confidence_b", &d.confidence_b),
                     std::make_pair("pnp_min_confidence", &d.pnp_min_confidence),
-                    std::make_pair("output_min_mean_confidence", &d.output_min_mean_confidence)})
+                    std::make_pair("output_min_mean_confidence", &d.output_min_mean_confidence),
+                    std::make_pair("output_min_score", &d.output_min_score)})
     if (read.has(key.first)) *key.second = read.number(key.first);
   if (!read.problem().empty()) return fail(read.problem());
 

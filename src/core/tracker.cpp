@@ -285,7 +285,7 @@ void Tracker::initialise(const std::vector<TrackInit>& inits, const CameraIntrin
 void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsics& camera) {
   const CoreParams& p = params_;
   // SPEC 4.5 / 4.7: filtered corners and their confidence.
-  double sum_k = 0.0;
+  double sum_k = 0.0, sum_sigma_px = 0.0;
   for (int i = 0; i < kNumCorners; ++i) {
     double sigma_px;
     if (p.use_kalman_filter) {
@@ -298,6 +298,7 @@ void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsic
     }
     track.corner_confidence[i] = cornerConfidence(sigma_px, p.confidence_a, p.confidence_b, p.confidence_c);
     sum_k += track.corner_confidence[i];
+    sum_sigma_px += sigma_px;
   }
   // SPEC 4.6: fused dimensions (the last detection's when the filter is off).
   if (p.use_dimension_filter && filters.dimensions.initialised()) {
@@ -306,8 +307,20 @@ void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsic
   }
 
   // SPEC 4.7 / 4.8: PnP on the confident corners, warm-started from the last pose.
+  // Not in the paper: up to its confirming frame (confirm_hits), a track
+  // matched this frame to a detection that scores at least output_min_score is
+  // vouched for by it while its fused corner std is still above the gate (the
+  // first views of a network whose corner stds are honest but large), if that
+  // std is within twice the confidence's zero point (a): solved on all its
+  // finite corners, weighted by their std, and out, as frame by frame would put
+  // that detection out. After that, its corners' confidence alone decides.
+  const double mean_k = sum_k / kNumCorners;
+  const bool vouched = mean_k <= p.output_min_mean_confidence && track.consecutive_misses == 0 &&
+                       track.hits <= p.confirm_hits && track.score >= p.output_min_score &&
+                       sum_sigma_px / kNumCorners <= 2.0 * p.confidence_a;
   CornerMask use;
-  for (int i = 0; i < kNumCorners; ++i) use[i] = track.corner_confidence[i] >= p.pnp_min_confidence;
+  for (int i = 0; i < kNumCorners; ++i)
+    use[i] = vouched ? track.corner_px[i].allFinite() : track.corner_confidence[i] >= p.pnp_min_confidence;
   const CuboidPose previous = track.pose;
   track.pose = pnp_.solve(track.corner_px, track.corner_sigma_px, use, track.dimensions_rel, camera,
                           previous.valid ? &previous : nullptr);
@@ -324,8 +337,7 @@ void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsic
   // Not held back until confirmed: a first detection with confident corners is
   // out at once (its message says TENTATIVE). Holding it to confirm_hits cost
   // 0.004 AP on the 48 held-out scenes (0.722 -> 0.718), one box per track.
-  const double mean_k = sum_k / kNumCorners;
-  track.output = track.pose.valid && mean_k > p.output_min_mean_confidence;
+  track.output = track.pose.valid && (mean_k > p.output_min_mean_confidence || vouched);
 
   // Reprojected keypoints (what the prior renderer draws); without a pose, the
   // filtered corners and the box centre.

@@ -42,6 +42,7 @@ void readCoreParams(const ros::NodeHandle& core, CoreParams* p) {
   read(core, "confidence_c", &p->confidence_c);
   read(core, "pnp_min_confidence", &p->pnp_min_confidence);
   read(core, "output_min_mean_confidence", &p->output_min_mean_confidence);
+  read(core, "output_min_score", &p->output_min_score);
   read(core, "confidence_w_score", &p->confidence.score);
   read(core, "confidence_w_shape", &p->confidence.shape);
   read(core, "confidence_w_fit", &p->confidence.fit);
@@ -57,6 +58,7 @@ void readCoreParams(const ros::NodeHandle& core, CoreParams* p) {
   if (core.hasParam("confidence_a") || core.hasParam("confidence_b")) p->from_model.confidence_ab = false;
   if (core.hasParam("pnp_min_confidence")) p->from_model.pnp_min_confidence = false;
   if (core.hasParam("output_min_mean_confidence")) p->from_model.output_min_mean_confidence = false;
+  if (core.hasParam("output_min_score")) p->from_model.output_min_score = false;
   read(core, "pnp_min_corners", &p->pnp_min_corners);
   read(core, "pnp_epnp_below", &p->pnp_epnp_below);
   read(core, "pnp_retry_rms_px", &p->pnp_retry_rms_px);

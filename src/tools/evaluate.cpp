@@ -61,6 +61,8 @@ void usage() {
          "  --refine-dims 0|1     width and depth refined with the pose (default 0)\n"
          "  --output-min-confidence K  the output gate: tracks out above this mean corner confidence\n"
          "                        (default: the model description's, else 0.25)\n"
+         "  --output-min-score S  ... or, up to confirm_hits, while matched to a detection scoring at least S,\n"
+         "                        its corner std within 2 x a (default: the model description's, else 1.01: never)\n"
          "  --confidence-ab A,B    corner confidence k(sigma) = 0 at A, 1 - c at B [input px]\n"
          "                        (default: the model description's, else 7.2,2.4)\n"
          "  --pnp-min-confidence K  corners below this confidence are left out of a track's PnP\n"
@@ -187,6 +189,10 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--output-min-confidence") {
       r.core.output_min_mean_confidence = std::stod(value());
       r.core.from_model.output_min_mean_confidence = false;
+    }
+    else if (a == "--output-min-score") {
+      r.core.output_min_score = std::stod(value());
+      r.core.from_model.output_min_score = false;
     }
     else if (a == "--confidence-ab") {
       const std::vector<std::string> ab = splitList(value());

@@ -241,6 +241,56 @@ TEST(TrackerTest, AGoodTrackIsOutAtOnceAndAnUncertainOneStaysOut) {
   }
 }
 
+// The vouching rule (output_min_score, set by the shipped model's description):
+// a new track whose fused corner std still keeps it below the gate (5 input px
+// per axis: k about 0.05 at its first view) is out from its first frame when
+// its detection scores at least output_min_score, one frame later without the
+// rule or with a lower score; corners more uncertain than twice the
+// confidence's zero point over the track's first views stay out whatever the
+// score, and after them the gate alone decides (20 input px: never out). In
+// input px: the same at twice the image size.
+TEST(TrackerTest, AConfidentDetectionVouchesForItsTrackButNotForAnyCorners) {
+  int a, b;
+  const SimObject object = crossingScene(5, &a, &b)[0];
+  // First frame out (0: never) and frames out of 8.
+  auto run = [&](double min_score, double score, double sigma_input_px, int zoom, int* frames_out) {
+    CoreParams params;
+    params.output_min_score = min_score;
+    CameraIntrinsics cam = testCamera();
+    cam.width *= zoom, cam.height *= zoom, cam.fx *= zoom, cam.fy *= zoom, cam.cx *= zoom, cam.cy *= zoom;
+    const Letterbox letterbox(cam.width, cam.height, 512);
+    Noise noise;
+    noise.corner_px = sigma_input_px / letterbox.inputPerImagePx();
+    noise.tracking_px *= zoom;
+    Tracker tracker{params};
+    std::mt19937 rng(5);
+    int first_out = 0;
+    *frames_out = 0;
+    for (int f = 1; f <= 8; ++f) {
+      Detection d = simulateDetection(cam, object, f, noise, true, rng);
+      d.score = score;
+      const std::vector<Track>& tracks = tracker.step({d}, cam, letterbox);
+      EXPECT_EQ(tracks.size(), 1u);
+      if (tracks.empty() || !tracks[0].output) continue;
+      EXPECT_TRUE(tracks[0].pose.valid);
+      ++*frames_out;
+      if (first_out == 0) first_out = f;
+    }
+    return first_out;
+  };
+  for (int zoom : {1, 2}) {
+    SCOPED_TRACE("zoom " + std::to_string(zoom));
+    int frames_out = 0;
+    EXPECT_EQ(run(0.6, 0.9, 5.0, zoom, &frames_out), 1) << "vouched for from its first frame";
+    EXPECT_EQ(frames_out, 8);
+    const int without_rule = run(1.01, 0.9, 5.0, zoom, &frames_out);
+    EXPECT_GT(without_rule, 1) << "the gate alone holds it back";
+    EXPECT_EQ(run(0.6, 0.5, 5.0, zoom, &frames_out), without_rule) << "a score below the bar vouches for nothing";
+    EXPECT_EQ(run(0.6, 0.99, 20.0, zoom, &frames_out), 0) << "uncertain corners: never out";
+    EXPECT_EQ(frames_out, 0);
+  }
+}
+
 TEST(TrackerTest, InitialisedTracksKeepTheirIdsAndPoses) {
   const CameraIntrinsics cam = testCamera();
   int a, b;

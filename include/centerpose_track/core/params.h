@@ -70,8 +70,8 @@ struct CoreParams {
   // 1.0 / 0.1 / 0.05 / 0.01 image px^2 at 320 x 240 gave 2D error 0.0047 /
   // 0.0044 / 0.0046 / 0.0064 and consistency 0.78 / 0.83 / 0.84 / 0.87: 0.05
   // balances smoothing and lag. [input px^2]: 0.05 x 0.8^2. A model description
-  // may carry its own (models/README.md, "Tracker constants": 0.32 followed the
-  // shipped network's corners better on fast camera motions, not shipped yet).
+  // may carry its own (models/README.md, "Tracker constants": the shipped
+  // network's carries 0.32, which follows its corners on fast camera motions).
   double process_noise_px2 = 0.032;
   // Corner confidence k = max(1 - c^((a - sigma)/(a - b)), 0) (SPEC 4.7), sigma
   // the filter's corner std. a, b [input px]: SPEC's 9 and 3 image px x 0.8.
@@ -83,6 +83,10 @@ struct CoreParams {
   // corner stds are honest but larger keeps a new track out for more frames.
   double pnp_min_confidence = 0.15;  // corners with k below are left out of PnP [k]
   double output_min_mean_confidence = 0.25;  // tracks output only above this mean k
+  // ... or, up to its confirming frame, while matched to a detection scoring at
+  // least this, its mean corner std within 2 x confidence_a (Tracker::refresh)
+  // [score, 0..1; above 1: never].
+  double output_min_score = 1.01;
   // Track::confidence (boxConfidence; not in the paper): how likely the box is
   // right, from what the tracker knows of it, since a high score alone does not
   // make a good 3D box. Fitted by scripts/fit_confidence.py on the 48 tuning
@@ -102,6 +106,7 @@ struct CoreParams {
     bool confidence_ab = true;  // confidence_a and confidence_b together
     bool pnp_min_confidence = true;
     bool output_min_mean_confidence = true;
+    bool output_min_score = true;
   } from_model;
 
   // --- PnP (SPEC 3) ---
