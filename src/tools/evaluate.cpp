@@ -221,6 +221,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
   if (o->sequences.empty()) throw std::runtime_error("--sequences is required");
   if (r.network != "simulated" && r.network != "onnx") throw std::runtime_error("--network: simulated or onnx");
   if (r.network == "onnx" && r.model_path.empty()) throw std::runtime_error("--network onnx needs --model");
+  if (const char* core_error = coreParamsError(r.core)) throw std::runtime_error(core_error);
   for (const std::string& t : o->tables)
     if (t != "1" && t != "2") throw std::runtime_error("--tables: 1, 2 or 1,2");
   return true;

@@ -8,6 +8,7 @@
 #include <map>
 #include <random>
 #include <set>
+#include <string>
 #include <tuple>
 #include <vector>
 
@@ -288,6 +289,22 @@ TEST(TrackerTest, AConfidentDetectionVouchesForItsTrackButNotForAnyCorners) {
     EXPECT_EQ(run(0.6, 0.5, 5.0, zoom, &frames_out), without_rule) << "a score below the bar vouches for nothing";
     EXPECT_EQ(run(0.6, 0.99, 20.0, zoom, &frames_out), 0) << "uncertain corners: never out";
     EXPECT_EQ(frames_out, 0);
+  }
+}
+
+// What every front end checks (the node's core/ parameters, evaluate and
+// track_video flags): a confidence whose zero point is not above its 1 - c
+// point would make k grow with the corner std.
+TEST(TrackerTest, TheFrontEndsRejectConfidenceConstantsTheWrongWayRound) {
+  EXPECT_EQ(coreParamsError(CoreParams()), nullptr);
+  for (const auto& ab : {std::make_pair(3.0, 4.0), std::make_pair(3.0, 3.0), std::make_pair(2.0, 0.0),
+                         std::make_pair(std::nan(""), 1.0)}) {
+    CoreParams p;
+    p.confidence_a = ab.first;
+    p.confidence_b = ab.second;
+    const char* error = coreParamsError(p);
+    ASSERT_NE(error, nullptr) << ab.first << ", " << ab.second;
+    EXPECT_NE(std::string(error).find("confidence_a > confidence_b > 0"), std::string::npos);
   }
 }
 

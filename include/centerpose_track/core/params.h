@@ -11,6 +11,8 @@
 // 256 px input (0.8 input px per image px), and are those image-px values x 0.8.
 #pragma once
 
+#include <cmath>
+
 namespace centerpose_track {
 
 enum class AssociationMethod { kGreedy = 0, kHungarian = 1 };
@@ -149,6 +151,8 @@ inline const char* coreParamsError(const CoreParams& c) {
   if (!(c.vis_thresh >= 0.0 && c.vis_thresh <= 1.0) || !(c.new_thresh >= 0.0 && c.new_thresh <= 1.0))
     return "vis_thresh and new_thresh must lie in [0, 1]";
   if (c.confirm_hits < 1) return "confirm_hits must be >= 1";
+  if (!(c.confidence_b > 0.0 && c.confidence_a > c.confidence_b && std::isfinite(c.confidence_a)))
+    return "core: confidence_a > confidence_b > 0 required (the corner std at k = 0 and at k = 1 - c)";
   return nullptr;
 }
 
