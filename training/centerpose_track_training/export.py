@@ -16,6 +16,50 @@ from . import model as M
 from .data import MEAN_BGR, STD_BGR
 from .targets import input_width_height
 
+# Tracker constants a description may carry for its network (CoreParams names;
+# docs/model_description.md), tuned after training on tuning scenes only, so the
+# export takes them as arguments (--tracker KEY=VALUE) rather than from the run.
+TRACKER_CONSTANTS = ("process_noise_px2", "confidence_a", "confidence_b", "pnp_min_confidence",
+                     "output_min_mean_confidence", "output_min_score")
+CONFIDENCE_WEIGHTS = "confidence_weights"  # five numbers: score, shape, fit, hits, bias
+
+
+def parse_tracker_constants(items):
+    """["process_noise_px2=0.32", "confidence_weights=0.5,-2,-1,-1,-7", ...] ->
+    {key: float or [5 floats]} in the order given. Raises ValueError on an
+    unknown key, a value that is not a number, a repeated key, or confidence_a
+    without confidence_b (the C++ loader takes them as a pair). The ranges are
+    checked where the description is read (model_description.cpp)."""
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep:
+            raise ValueError(f"tracker constant '{item}': give KEY=VALUE")
+        if key not in TRACKER_CONSTANTS and key != CONFIDENCE_WEIGHTS:
+            raise ValueError(f"unknown tracker constant '{key}' (known: "
+                             + ", ".join(TRACKER_CONSTANTS + (CONFIDENCE_WEIGHTS,)) + ")")
+        if key in out:
+            raise ValueError(f"tracker constant '{key}' given twice")
+        try:
+            numbers = [float(v) for v in value.split(",")]
+        except ValueError:
+            raise ValueError(f"tracker constant '{key}': '{value}' is not a number") from None
+        if not all(np.isfinite(numbers)):
+            raise ValueError(f"tracker constant '{key}': '{value}' is not finite")
+        if key == CONFIDENCE_WEIGHTS:
+            if len(numbers) != 5:
+                raise ValueError(f"{CONFIDENCE_WEIGHTS}: five numbers (score, shape, fit, hits, bias)")
+            out[key] = numbers
+        else:
+            if len(numbers) != 1:
+                raise ValueError(f"tracker constant '{key}': one number")
+            out[key] = numbers[0]
+    if ("confidence_a" in out) != ("confidence_b" in out):
+        raise ValueError("give confidence_a and confidence_b together")
+    return out
+
+
 DEFAULT_OPSET = 11  # no Clip / TopK in the graph, so 11 is safe for OpenCV DNN 4.6
 # A network may name its own (net.onnx_opset): the pretrained `movenet` backbone
 # exports at 10, where its ReLU6 imports into OpenCV DNN natively (movenet.py).
@@ -238,14 +282,16 @@ def front_parity_check(net, front_path, input_size, seed=0, threads=2):
 
 
 def description_yaml(name, category, input_size, head_channels, preset="", front_model=None, sparse_heads=(),
-                     corner_labels="as-rendered"):
+                     corner_labels="as-rendered", tracker_constants=None, provenance=""):
     """The model description read by the C++ loadModelDescription (model_description.h;
     format in docs/model_description.md). The ONNX file is <stem>.onnx beside <stem>.yaml.
     input_size: a square side (written as input_size) or (width, height).
     front_model: the front graph's file name, written with sparse_heads (its
     initializers' head order) after outputs; None writes neither key.
     corner_labels: the training targets' labels (data.LABELS); "canonical" writes
-    'corner_labels: canonical', the other leaves the key out (annotated)."""
+    'corner_labels: canonical', the other leaves the key out (annotated).
+    tracker_constants: parse_tracker_constants' dict, written last under a comment.
+    provenance: appended to the first comment line (the run and step)."""
     width, height = input_width_height(input_size)
     size_lines = ([f"input_size: {width}"] if width == height
                   else [f"input_width: {width}", f"input_height: {height}"])
@@ -254,7 +300,8 @@ def description_yaml(name, category, input_size, head_channels, preset="", front
         return "[" + ", ".join(f"{float(v):.6g}" for v in values) + "]"
     lines = [
         "%YAML:1.0", "---",
-        "# Written by centerpose_track_training.export" + (f" (backbone {preset})" if preset else "") + ".",
+        "# Written by centerpose_track_training.export" + (f" (backbone {preset})" if preset else "")
+        + (f": {provenance}" if provenance else "") + ".",
         f"name: {name}",
         f"category: {category}",
         "architecture: centerpose_track",
@@ -272,6 +319,11 @@ def description_yaml(name, category, input_size, head_channels, preset="", front
         lines += [f"front_model: {front_model}", "sparse_heads: [" + ", ".join(sparse_heads) + "]"]
     if corner_labels == "canonical":
         lines.append("corner_labels: canonical")
+    if tracker_constants:
+        lines.append("# Tracker constants tuned for this network on tuning scenes only "
+                     "(models/README.md, \"Tracker constants\").")
+        for key, value in tracker_constants.items():
+            lines.append(f"{key}: {seq(value) if isinstance(value, list) else f'{float(value):.6g}'}")
     lines.append("")
     return "\n".join(lines)
 
@@ -282,7 +334,7 @@ def print_parity(title, diffs):
 
 
 def export_model(net, out_dir, name, category, input_size, opset=None, check=True, threads=2,
-                 front=True, corner_labels="as-rendered"):
+                 front=True, corner_labels="as-rendered", tracker_constants=None, provenance=""):
     """Writes <out_dir>/<name>.onnx, <out_dir>/<name>.yaml and, with front,
     <out_dir>/<name>_front.onnx; returns the parity dict (front graph keys
     front:* / sparse:* merged in) or None."""
@@ -296,7 +348,7 @@ def export_model(net, out_dir, name, category, input_size, opset=None, check=Tru
         f.write(description_yaml(name, category, input_size, net.head_channels,
                                  net.preset if isinstance(net.preset, str) else "custom",
                                  os.path.basename(front_path) if front else None, sparse_head_names(net),
-                                 corner_labels))
+                                 corner_labels, tracker_constants, provenance))
     if not check:
         return None
     diffs = parity_check(net, onnx_path, input_size, threads=threads)
@@ -309,11 +361,12 @@ def export_model(net, out_dir, name, category, input_size, opset=None, check=Tru
 
 
 def load_checkpoint_net(path):
+    """(network in eval mode, the run's arguments, its step or None)."""
     ckpt = torch.load(path, map_location="cpu")
     args = ckpt["args"]
     net = M.build_network(args["backbone"], pretrained=False)
     net.load_state_dict(ckpt["model"])
-    return net.eval(), args
+    return net.eval(), args, ckpt.get("step")
 
 
 def main(argv=None):
@@ -331,15 +384,24 @@ def main(argv=None):
                         "the trained one runs, but costs a square-trained network accuracy (training/README.md)")
     p.add_argument("--no-front", action="store_true",
                    help="do not write <name>_front.onnx (heatmaps + features, sparse heads as initializers)")
+    p.add_argument("--tracker", action="append", default=[], metavar="KEY=VALUE",
+                   help="a tracker constant tuned for this network, written into the description (repeatable): "
+                        + ", ".join(TRACKER_CONSTANTS) + f", or {CONFIDENCE_WEIGHTS}=S,D,F,H,B")
     a = p.parse_args(argv)
-    net, args = load_checkpoint_net(a.checkpoint)
+    try:
+        tracker_constants = parse_tracker_constants(a.tracker)
+    except ValueError as e:
+        p.error(str(e))
+    net, args, step = load_checkpoint_net(a.checkpoint)
     name = a.name or args.get("name", "centerpose_track")
     trained_height = args.get("input_height") or args["input_size"]
     input_size = (a.input_width or args["input_size"], a.input_height or trained_height)
     if input_size[0] % M.DEEPEST_STRIDE or input_size[1] % M.DEEPEST_STRIDE:
         raise SystemExit(f"input width and height must be multiples of {M.DEEPEST_STRIDE}, got {input_size}")
     diffs = export_model(net, a.out_dir, name, args.get("category", "box"), input_size, a.opset,
-                         threads=a.threads, front=not a.no_front, corner_labels=args.get("labels", "as-rendered"))
+                         threads=a.threads, front=not a.no_front, corner_labels=args.get("labels", "as-rendered"),
+                         tracker_constants=tracker_constants,
+                         provenance=f"run {args.get('name', '?')}" + (f", step {step}" if step is not None else ""))
     if max(diffs.values()) > 1e-4:
         raise SystemExit("parity check failed (> 1e-4 of max(1, |value|))")
 

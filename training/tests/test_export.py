@@ -221,6 +221,43 @@ class ExportTest(unittest.TestCase):
             node = fs.getNode("corner_labels")
             self.assertEqual(None if node.empty() else node.string(), expected)
 
+    def test_description_yaml_carries_tuned_tracker_constants(self):
+        # What models/box.yaml carries, written by the export instead of by hand,
+        # and read back as the C++ loader reads it (cv::FileStorage).
+        constants = E.parse_tracker_constants(["process_noise_px2=0.32", "output_min_score=0.6",
+                                               "confidence_a=6", "confidence_b=2",
+                                               "confidence_weights=0.5,-2.5,-1.25,-1,-7.5"])
+        path = os.path.join(self.tmp.name, "tuned.yaml")
+        with open(path, "w") as f:
+            f.write(E.description_yaml("x", "box", 64, M.HEADS, tracker_constants=constants,
+                                       provenance="run r, step 7"))
+        with open(path) as f:
+            self.assertIn("export: run r, step 7.", f.readline() + f.readline() + f.readline())
+        fs = cv2.FileStorage(path, cv2.FILE_STORAGE_READ)
+        self.assertAlmostEqual(fs.getNode("process_noise_px2").real(), 0.32)
+        self.assertAlmostEqual(fs.getNode("output_min_score").real(), 0.6)
+        self.assertAlmostEqual(fs.getNode("confidence_a").real(), 6.0)
+        self.assertAlmostEqual(fs.getNode("confidence_b").real(), 2.0)
+        weights = fs.getNode("confidence_weights")
+        self.assertEqual([weights.at(i).real() for i in range(weights.size())], [0.5, -2.5, -1.25, -1.0, -7.5])
+        self.assertTrue(fs.getNode("pnp_min_confidence").empty())
+        # Without constants the keys are left out (the tracker's defaults apply).
+        self.assertNotIn("process_noise_px2", E.description_yaml("x", "box", 64, M.HEADS))
+
+    def test_tracker_constants_are_checked_before_anything_is_written(self):
+        for bad, message in ((["process_noise=0.3"], "unknown"), (["output_min_score=high"], "not a number"),
+                             (["confidence_a=6"], "together"), (["process_noise_px2"], "KEY=VALUE"),
+                             (["confidence_weights=1,2,3"], "five"), (["process_noise_px2=0.1,0.2"], "one number"),
+                             (["output_min_score=nan"], "finite"),
+                             (["output_min_score=0.5", "output_min_score=0.6"], "twice")):
+            with self.assertRaises(ValueError) as raised:
+                E.parse_tracker_constants(bad)
+            self.assertIn(message, str(raised.exception), bad)
+        self.assertEqual(E.parse_tracker_constants([]), {})
+        # The command line refuses them before loading the checkpoint.
+        with self.assertRaises(SystemExit):
+            E.main(["--checkpoint", "missing.pt", "--tracker", "confidence_b=2"])
+
     def test_description_yaml_reads_in_filestorage(self):
         fs = cv2.FileStorage(os.path.join(self.tmp.name, "tiny_test.yaml"), cv2.FILE_STORAGE_READ)
         self.assertTrue(fs.isOpened())

@@ -82,7 +82,7 @@ class MoveNetBackboneTest(unittest.TestCase):
                 self.assertIn("(backbone movenet)", f.read())
             ckpt = os.path.join(d, "last.pt")  # export.py's reload path, without the pretrained file
             torch.save(dict(model=net.state_dict(), args=dict(backbone="movenet")), ckpt)
-            reloaded, _ = E.load_checkpoint_net(ckpt)
+            reloaded, _, _ = E.load_checkpoint_net(ckpt)
             x = M.example_inputs((96, 64))
             with torch.no_grad():
                 self.assertEqual(float((reloaded(*x)["hm"] - net(*x)["hm"]).abs().max()), 0.0)
