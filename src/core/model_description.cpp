@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <set>
 #include <utility>
 
@@ -132,6 +133,32 @@ class Reader {
   std::string problem_;
 };
 
+// The tracker constants a description may tune for its network: one row each,
+// read, checked and applied by the loops below (docs/model_description.md).
+enum class TunedRange { kPositive, kUnitInterval, kPair };  // kPair: confidence_a > confidence_b > 0
+struct TunedConstant {
+  const char* key;  // the description key = the CoreParams field = the node's core/ parameter
+  std::optional<double> ModelDescription::*in_description;
+  double CoreParams::*in_params;
+  bool CoreParams::FromModel::*from_model;  // false once the user set it
+  TunedRange range;
+};
+const TunedConstant kTunedConstants[] = {
+    {"process_noise_px2", &ModelDescription::process_noise_px2, &CoreParams::process_noise_px2,
+     &CoreParams::FromModel::process_noise, TunedRange::kPositive},
+    {"confidence_a", &ModelDescription::confidence_a, &CoreParams::confidence_a, &CoreParams::FromModel::confidence_ab,
+     TunedRange::kPair},
+    {"confidence_b", &ModelDescription::confidence_b, &CoreParams::confidence_b, &CoreParams::FromModel::confidence_ab,
+     TunedRange::kPair},
+    {"pnp_min_confidence", &ModelDescription::pnp_min_confidence, &CoreParams::pnp_min_confidence,
+     &CoreParams::FromModel::pnp_min_confidence, TunedRange::kUnitInterval},
+    {"output_min_mean_confidence", &ModelDescription::output_min_mean_confidence,
+     &CoreParams::output_min_mean_confidence, &CoreParams::FromModel::output_min_mean_confidence,
+     TunedRange::kUnitInterval},
+    {"output_min_score", &ModelDescription::output_min_score, &CoreParams::output_min_score,
+     &CoreParams::FromModel::output_min_score, TunedRange::kUnitInterval},
+};
+
 }  // namespace
 
 const char* architectureName(Architecture architecture) {
@@ -158,18 +185,13 @@ CoreParams paramsForModel(CoreParams params, const ModelDescription& description
   }
   if (params.from_model.confidence && description.confidence_weights)
     params.confidence = *description.confidence_weights;
-  if (params.from_model.process_noise && description.process_noise_px2)
-    params.process_noise_px2 = *description.process_noise_px2;
-  if (params.from_model.confidence_ab && description.confidence_a && description.confidence_b) {
-    params.confidence_a = *description.confidence_a;
-    params.confidence_b = *description.confidence_b;
+  // confidence_a and _b only as the pair they are validated as.
+  const bool pair = description.confidence_a.has_value() && description.confidence_b.has_value();
+  for (const TunedConstant& c : kTunedConstants) {
+    const std::optional<double>& value = description.*c.in_description;
+    if (value && params.from_model.*c.from_model && (c.range != TunedRange::kPair || pair))
+      params.*c.in_params = *value;
   }
-  if (params.from_model.pnp_min_confidence && description.pnp_min_confidence)
-    params.pnp_min_confidence = *description.pnp_min_confidence;
-  if (params.from_model.output_min_mean_confidence && description.output_min_mean_confidence)
-    params.output_min_mean_confidence = *description.output_min_mean_confidence;
-  if (params.from_model.output_min_score && description.output_min_score)
-    params.output_min_score = *description.output_min_score;
   return params;
 }
 
@@ -194,17 +216,19 @@ std::string validateModelDescription(const ModelDescription& d) {
       w && !(std::isfinite(w->score) && std::isfinite(w->shape) && std::isfinite(w->fit) && std::isfinite(w->hits) &&
              std::isfinite(w->bias)))
     return "'confidence_weights' must hold finite numbers";
-  if (d.process_noise_px2 && !(*d.process_noise_px2 > 0.0 && std::isfinite(*d.process_noise_px2)))
-    return "'process_noise_px2' must be a finite number > 0";
+  for (const TunedConstant& c : kTunedConstants) {
+    const std::optional<double>& value = d.*c.in_description;
+    if (!value) continue;
+    const std::string key = std::string("'") + c.key + "'";
+    if (c.range == TunedRange::kPositive && !(*value > 0.0 && std::isfinite(*value)))
+      return key + " must be a finite number > 0";
+    if (c.range == TunedRange::kUnitInterval && !(*value >= 0.0 && *value <= 1.0))
+      return key + " must lie in [0, 1]";
+  }
   if (d.confidence_a.has_value() != d.confidence_b.has_value())
     return "'confidence_a' and 'confidence_b' come together";
   if (d.confidence_a && !(*d.confidence_b > 0.0 && *d.confidence_a > *d.confidence_b && std::isfinite(*d.confidence_a)))
     return "'confidence_a' and 'confidence_b' must be finite with confidence_a > confidence_b > 0";
-  for (const auto& k : {std::make_pair("pnp_min_confidence", d.pnp_min_confidence),
-                        std::make_pair("output_min_mean_confidence", d.output_min_mean_confidence),
-                        std::make_pair("output_min_score", d.output_min_score)})
-    if (k.second && !(*k.second >= 0.0 && *k.second <= 1.0))
-      return std::string("'") + k.first + "' must lie in [0, 1]";
 
   // Inputs: exactly the architecture's set, each once.
   std::vector<std::string> expected = {input::kImage};
@@ -312,12 +336,8 @@ bool loadModelDescription(const std::string& path, ModelDescription* description
     const std::vector<double> w = read.numbers("confidence_weights", 5);  // score, shape, fit, hits, bias
     if (w.size() == 5) d.confidence_weights = ConfidenceWeights{w[0], w[1], w[2], w[3], w[4]};
   }
-  for (auto& key : {std::make_pair("process_noise_px2", &d.process_noise_px2),
-                    std::make_pair("confidence_a", &d.confidence_a), std::make_pair("confidence_b", &d.confidence_b),
-                    std::make_pair("pnp_min_confidence", &d.pnp_min_confidence),
-                    std::make_pair("output_min_mean_confidence", &d.output_min_mean_confidence),
-                    std::make_pair("output_min_score", &d.output_min_score)})
-    if (read.has(key.first)) *key.second = read.number(key.first);
+  for (const TunedConstant& c : kTunedConstants)
+    if (read.has(c.key)) d.*c.in_description = read.number(c.key);
   if (!read.problem().empty()) return fail(read.problem());
 
   if (architecture == "centerpose_track") {
