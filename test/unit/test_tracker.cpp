@@ -308,6 +308,45 @@ TEST(TrackerTest, TheFrontEndsRejectConfidenceConstantsTheWrongWayRound) {
   }
 }
 
+// Every numeric constant has its range (a node parameter or a flag set to a
+// negative variance or NaN would otherwise give silent NaN corners), and the
+// documented sentinels still run.
+TEST(TrackerTest, TheFrontEndsRejectEveryConstantOutOfItsRange) {
+  using Set = void (*)(CoreParams&);
+  const std::pair<const char*, Set> bad[] = {
+      {"hm_hp_thresh", [](CoreParams& p) { p.hm_hp_thresh = -0.1; }},
+      {"hm_corner_max_dist", [](CoreParams& p) { p.hm_corner_max_dist = 0.0; }},
+      {"soft_nms_sigma", [](CoreParams& p) { p.soft_nms_sigma = std::nan(""); }},
+      {"box_nms_iou", [](CoreParams& p) { p.box_nms_iou = -1.0; }},
+      {"default_scale_sigma", [](CoreParams& p) { p.default_scale_sigma = 0.0; }},
+      {"half_turn_track_after", [](CoreParams& p) { p.half_turn_track_after = -1; }},
+      {"process_noise_px2", [](CoreParams& p) { p.process_noise_px2 = -0.032; }},
+      {"velocity_variance_px2", [](CoreParams& p) { p.velocity_variance_px2 = INFINITY; }},
+      {"confidence_c", [](CoreParams& p) { p.confidence_c = 1.0; }},
+      {"pnp_min_confidence", [](CoreParams& p) { p.pnp_min_confidence = 1.5; }},
+      {"output_min_mean_confidence", [](CoreParams& p) { p.output_min_mean_confidence = std::nan(""); }},
+      {"output_min_score", [](CoreParams& p) { p.output_min_score = -0.5; }},
+      {"confidence_w_score", [](CoreParams& p) { p.confidence.hits = std::nan(""); }},
+      {"pnp_retry_rms_px", [](CoreParams& p) { p.pnp_retry_rms_px = -1.0; }},
+      {"prior_min_overlap", [](CoreParams& p) { p.prior_min_overlap = 0.0; }},
+      {"prior_min_score", [](CoreParams& p) { p.prior_min_score = 2.0; }},
+  };
+  for (const auto& [name, set] : bad) {
+    CoreParams p;
+    set(p);
+    const char* error = coreParamsError(p);
+    ASSERT_NE(error, nullptr) << name;
+    EXPECT_NE(std::string(error).find(name), std::string::npos) << error;
+  }
+  CoreParams sentinels;
+  sentinels.hm_hp_thresh = 2.0;                  // displacement corners only
+  sentinels.box_nms_iou = 1.5;                   // no suppression
+  sentinels.output_min_score = 1.01;             // the vouching rule off
+  sentinels.output_min_mean_confidence = -1.0;   // no output gate
+  sentinels.pnp_min_confidence = 0.0;            // every corner in PnP
+  EXPECT_EQ(coreParamsError(sentinels), nullptr);
+}
+
 TEST(TrackerTest, InitialisedTracksKeepTheirIdsAndPoses) {
   const CameraIntrinsics cam = testCamera();
   int a, b;
