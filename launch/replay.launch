@@ -16,6 +16,7 @@
   <arg name="support_frame" default=""/>
   <arg name="rviz" default="false"/>
   <arg name="fixed_frame" default="world"/>
+  <arg name="rviz_config" default="$(find centerpose_track)/config/centerpose_track.rviz"/>
 
   <arg name="loop_flag" value="$(eval '-l' if loop else '')"/>
   <!-- true: the bag has $(arg camera)/image_raw/compressed only (scripts/make_demo_bag.sh). -->
@@ -40,5 +41,6 @@
 
   <include if="$(arg rviz)" file="$(find centerpose_track)/launch/rviz.launch">
     <arg name="fixed_frame" value="$(arg fixed_frame)"/>
+    <arg name="config" value="$(arg rviz_config)"/>
   </include>
 </launch>

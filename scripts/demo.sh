@@ -37,12 +37,18 @@ cleanup() {
 trap cleanup EXIT
 
 with_rviz=false
+rviz_config=$REPO/config/centerpose_track.rviz
 if [ "${CPT_NO_RVIZ:-0}" != 1 ] && command -v Xvfb >/dev/null && command -v rviz >/dev/null \
    && command -v import >/dev/null; then
   Xvfb :97 -screen 0 1280x1024x24 >/dev/null 2>&1 &
   pids+=($!)
   export DISPLAY=:97
   with_rviz=true
+  # rviz under Xvfb draws in software: at its 30 fps it takes about half of a
+  # 2-core host from the tracker (58 % of the frames answered against 94 % at
+  # 5 fps), and the screenshot needs one frame.
+  rviz_config=$OUT/demo.rviz
+  sed 's/^\( *Frame Rate:\) [0-9]*/\1 5/' "$REPO/config/centerpose_track.rviz" > "$rviz_config"
 fi
 
 # The replay waits before playing so that demo_report (and rviz, ~15 s) is up.
@@ -51,6 +57,7 @@ $with_rviz && delay=18
 # support_frame:=world: the bag's world frame has the floor at z = 0, so the
 # poses come out metric (summary.txt: the metric errors against the truth).
 roslaunch centerpose_track replay.launch bag:="$BAG" model:="$MODEL" rate:="$RATE" delay:=$delay rviz:=$with_rviz \
+  rviz_config:="$rviz_config" \
   support_frame:="${CPT_DEMO_SUPPORT_FRAME-world}" \
   > "$OUT/roslaunch.log" 2>&1 &
 launch_pid=$!
