@@ -103,6 +103,16 @@ TEST(BadModelTest, AQueueSizeBelowOneFailsTheLoadNamingTheParameter) {
   EXPECT_TRUE(loader.listLoadedNodelets().empty());
 }
 
+TEST(BadModelTest, ACoreConstantOutOfItsRangeFailsTheLoadNamingIt) {
+  nodelet::Loader loader(false);
+  collector.take();
+  ros::NodeHandle("/bad_core_tracker").setParam("core/process_noise_px2", -0.032);
+  EXPECT_FALSE(loadTracker(&loader, "/bad_core_tracker", kData + "tiny_cpt.onnx", kData + "tiny_cpt.yaml"));
+  EXPECT_TRUE(anyLineContains(collector.take(), "process_noise_px2 and velocity_variance_px2 must be finite and > 0"))
+      << "no error names the parameter";
+  EXPECT_TRUE(loader.listLoadedNodelets().empty());
+}
+
 // A non-square model (input_width / input_height in its description) loads too.
 TEST(BadModelTest, ANonSquareModelLoads) {
   nodelet::Loader loader(false);
