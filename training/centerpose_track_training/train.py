@@ -334,14 +334,16 @@ def train(a):
         ckpt = torch.load(start_from, map_location="cpu")
         net.load_state_dict(ckpt["model"])
         try:
+            if "optimizer" not in ckpt:  # weights only (from_onnx.py): nothing to carry on
+                raise ValueError("no optimizer state")
             opt.load_state_dict(ckpt["optimizer"])
         except ValueError:
             # Another grouping (--backbone-lr-scale changed, or a checkpoint of
-            # another run): the weights carry on, Adam's moments start afresh.
-            print("optimizer state of %s does not fit these parameter groups: Adam restarts, with a warm-up"
+            # another run), or none: the weights carry on, Adam's moments start afresh.
+            print("optimizer state of %s missing or not fitting these parameter groups: Adam restarts, with a warm-up"
                   % start_from)
             restarted = True
-        step, history = ckpt["step"], unpack_history(ckpt["history"])
+        step, history = ckpt["step"], unpack_history(ckpt.get("history") or [])
         # A warm-up begun at a restart carries on when this run resumes its own checkpoint.
         a.warmup_from = step if restarted else int(ckpt.get("args", {}).get("warmup_from", 0))
         print(f"resumed from {start_from} at step {step}", flush=True)
