@@ -1,13 +1,11 @@
 """from_onnx.py: the weights of an exported `movenet` network come back out of
 its ONNX graph exactly (heads un-fused), the run and step out of its
-description; a batch-norm backbone is refused; and train.py resumes from such a
-weights-only checkpoint (Adam restarting)."""
-import io
+description; a batch-norm backbone is refused (train.py resuming from such a
+weights-only checkpoint: test_train)."""
 import os
 import sys
 import tempfile
 import unittest
-from contextlib import redirect_stdout
 
 import torch
 
@@ -15,8 +13,6 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 from centerpose_track_training import export as E  # noqa: E402
 from centerpose_track_training import from_onnx as F  # noqa: E402
 from centerpose_track_training import model as M  # noqa: E402
-from centerpose_track_training import synthetic as S  # noqa: E402
-from centerpose_track_training import train as TR  # noqa: E402
 
 torch.set_num_threads(1)
 
@@ -61,27 +57,6 @@ class RecoverTest(unittest.TestCase):
             with self.assertRaises(SystemExit):
                 F.main(["--model", os.path.join(d, "t.onnx"), "--backbone", "tiny", "--out", out])
             self.assertFalse(os.path.exists(out))
-
-
-class WeightsOnlyResumeTest(unittest.TestCase):
-    def test_a_run_resumes_from_weights_without_optimizer_state(self):
-        with tempfile.TemporaryDirectory() as d:
-            S.write_dataset(os.path.join(d, "data"), sequences=1, frames=4, width=96, height=72, seed=2)
-            base = ["--data", os.path.join(d, "data"), "--backbone", "tiny", "--input-size", "64",
-                    "--batch-size", "2", "--lr", "1e-3", "--warmup", "1", "--lr-drops", "--threads", "1",
-                    "--workers", "0", "--no-augment", "--no-export"]
-            TR.train(TR.parse_args(base + ["--out", os.path.join(d, "a"), "--steps", "3"]))
-            full = torch.load(os.path.join(d, "a", "last.pt"))
-            weights_only = os.path.join(d, "weights.pt")
-            torch.save(dict(model=full["model"], step=full["step"], args=full["args"], history=[]), weights_only)
-            log = io.StringIO()
-            with redirect_stdout(log):
-                TR.train(TR.parse_args(base + ["--out", os.path.join(d, "b"), "--steps", "5",
-                                               "--resume-from", weights_only]))
-            self.assertIn("Adam restarts", log.getvalue())
-            resumed = torch.load(os.path.join(d, "b", "last.pt"))
-            self.assertEqual(resumed["step"], 5)
-            self.assertIn("optimizer", resumed)
 
 
 if __name__ == "__main__":

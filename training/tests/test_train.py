@@ -1,9 +1,11 @@
 """A 20-step training run on a tiny synthetic sequence: the loss goes down, and
 a second call resumes from the checkpoint."""
+import io
 import os
 import sys
 import tempfile
 import unittest
+from contextlib import redirect_stdout
 
 import numpy as np
 import torch
@@ -104,13 +106,19 @@ synthetic.write_dataset(a.output, int(a.sequences), int(a.frames), int(a.width),
                 self.assertTrue(f.read().endswith("--photos data/photos"))
 
 
+def tiny_run_args(d):
+    """Writes a 4-frame sequence under d and returns the arguments of a tiny
+    run on it (no export); add --out and --steps."""
+    S.write_dataset(os.path.join(d, "data"), sequences=1, frames=4, width=96, height=72, seed=2)
+    return ["--data", os.path.join(d, "data"), "--backbone", "tiny", "--input-size", "64",
+            "--batch-size", "2", "--lr", "1e-3", "--warmup", "1", "--lr-drops", "--threads", "1",
+            "--workers", "0", "--no-augment", "--no-export"]
+
+
 class ReinitHeadsTest(unittest.TestCase):
     def test_reinit_heads_on_a_resume_from_another_run_only(self):
         with tempfile.TemporaryDirectory() as d:
-            S.write_dataset(os.path.join(d, "data"), sequences=1, frames=4, width=96, height=72, seed=2)
-            base = ["--data", os.path.join(d, "data"), "--backbone", "tiny", "--input-size", "64",
-                    "--batch-size", "2", "--lr", "1e-3", "--warmup", "1", "--lr-drops", "--threads", "1",
-                    "--workers", "0", "--no-augment", "--no-export"]
+            base = tiny_run_args(d)
             TR.train(TR.parse_args(base + ["--out", os.path.join(d, "a"), "--steps", "3"]))
             first = torch.load(os.path.join(d, "a", "last.pt"))["model"]
             # Zero steps past the checkpoint: what is saved is what was loaded (and reset).
@@ -129,6 +137,25 @@ class ReinitHeadsTest(unittest.TestCase):
                                         third["heads.tracking_hp.conv.weight"]))
         with self.assertRaises(SystemExit):
             TR.parse_args(["--reinit-heads", "tracking_hpx"])
+
+
+class WeightsOnlyResumeTest(unittest.TestCase):
+    def test_a_run_resumes_from_weights_without_optimizer_state(self):
+        # What from_onnx.py writes: weights, step and arguments, no Adam state.
+        with tempfile.TemporaryDirectory() as d:
+            base = tiny_run_args(d)
+            TR.train(TR.parse_args(base + ["--out", os.path.join(d, "a"), "--steps", "3"]))
+            full = torch.load(os.path.join(d, "a", "last.pt"))
+            weights_only = os.path.join(d, "weights.pt")
+            torch.save(dict(model=full["model"], step=full["step"], args=full["args"], history=[]), weights_only)
+            log = io.StringIO()
+            with redirect_stdout(log):
+                TR.train(TR.parse_args(base + ["--out", os.path.join(d, "b"), "--steps", "5",
+                                               "--resume-from", weights_only]))
+            self.assertIn("Adam restarts", log.getvalue())
+            resumed = torch.load(os.path.join(d, "b", "last.pt"))
+            self.assertEqual(resumed["step"], 5)
+            self.assertIn("optimizer", resumed)
 
 
 class LossWeightArgumentTest(unittest.TestCase):
