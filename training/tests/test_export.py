@@ -3,6 +3,7 @@ description YAML is readable by cv::FileStorage (via cv2.FileStorage); the
 front graph (heatmaps + features) and its sparse-head initializers reproduce
 the torch heads."""
 import os
+import re
 import sys
 import tempfile
 import unittest
@@ -243,6 +244,16 @@ class ExportTest(unittest.TestCase):
         self.assertTrue(fs.getNode("pnp_min_confidence").empty())
         # Without constants the keys are left out (the tracker's defaults apply).
         self.assertNotIn("process_noise_px2", E.description_yaml("x", "box", 64, M.HEADS))
+
+    def test_tracker_constants_are_the_ones_the_cpp_loader_reads(self):
+        # kTunedConstants in model_description.cpp: the keys a description may tune.
+        source = os.path.join(os.path.dirname(__file__), "..", "..", "src", "core", "model_description.cpp")
+        with open(source) as f:
+            text = f.read()
+        table = text[text.index("kTunedConstants[] = {"):]
+        table = table[:table.index("};")]
+        self.assertEqual(tuple(re.findall(r'\{"(\w+)", &ModelDescription::', table)), E.TRACKER_CONSTANTS)
+        self.assertIn('"%s"' % E.CONFIDENCE_WEIGHTS, text)
 
     def test_tracker_constants_are_checked_before_anything_is_written(self):
         for bad, message in ((["process_noise=0.3"], "unknown"), (["output_min_score=high"], "not a number"),
