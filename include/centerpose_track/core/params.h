@@ -149,22 +149,21 @@ inline CoreParams inImagePx(const CoreParams& input_px_params, double image_px_p
 // allowed: hm_hp_thresh above 1, box_nms_iou above 1, output_min_score above
 // 1, output_min_mean_confidence below 0 (no gate).
 inline const char* coreParamsError(const CoreParams& c) {
-  const auto finite = [](double v) { return std::isfinite(v); };
   const auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
   const auto unit = [](double v) { return v >= 0.0 && v <= 1.0; };
   // Decoder.
   if (c.max_detections < 1 || c.max_age < 0 || c.pnp_min_corners < 4 || c.hm_hp_window < 1)
     return "core: max_detections >= 1, max_age >= 0, pnp_min_corners >= 4, hm_hp_window >= 1 required";
-  if (!unit(c.vis_thresh) || !unit(c.new_thresh)) return "vis_thresh and new_thresh must lie in [0, 1]";
-  if (!(c.hm_hp_thresh >= 0.0 && finite(c.hm_hp_thresh)))
+  if (!unit(c.vis_thresh) || !unit(c.new_thresh)) return "core: vis_thresh and new_thresh must lie in [0, 1]";
+  if (!(c.hm_hp_thresh >= 0.0 && std::isfinite(c.hm_hp_thresh)))
     return "core: hm_hp_thresh must be finite and >= 0 (above 1: displacement corners only)";
   if (!positive(c.hm_corner_max_dist)) return "core: hm_corner_max_dist must be finite and > 0 (x the 2D box side)";
-  if (!(c.box_nms_iou >= 0.0 && finite(c.box_nms_iou)) || !positive(c.soft_nms_sigma))
+  if (!(c.box_nms_iou >= 0.0 && std::isfinite(c.box_nms_iou)) || !positive(c.soft_nms_sigma))
     return "core: box_nms_iou must be finite and >= 0, soft_nms_sigma finite and > 0";
   if (!positive(c.default_disp_sigma_cells) || !positive(c.default_scale_sigma))
     return "core: default_disp_sigma_cells and default_scale_sigma must be finite and > 0";
   // Tracker and Kalman filter.
-  if (c.confirm_hits < 1) return "confirm_hits must be >= 1";
+  if (c.confirm_hits < 1) return "core: confirm_hits must be >= 1";
   if (c.half_turn_track_after < 0) return "core: half_turn_track_after must be >= 0 (0: never)";
   if (!positive(c.process_noise_px2) || !positive(c.velocity_variance_px2))
     return "core: process_noise_px2 and velocity_variance_px2 must be finite and > 0 [input px^2]";
@@ -172,15 +171,16 @@ inline const char* coreParamsError(const CoreParams& c) {
     return "core: confidence_a > confidence_b > 0 required (the corner std at k = 0 and at k = 1 - c)";
   if (!(c.confidence_c > 0.0 && c.confidence_c < 1.0)) return "core: confidence_c must lie in (0, 1)";
   if (!unit(c.pnp_min_confidence)) return "core: pnp_min_confidence must lie in [0, 1]";
-  if (!(c.output_min_mean_confidence <= 1.0 && finite(c.output_min_mean_confidence)))
+  if (!(c.output_min_mean_confidence <= 1.0 && std::isfinite(c.output_min_mean_confidence)))
     return "core: output_min_mean_confidence must be finite and <= 1 (below 0: no gate)";
-  if (!(c.output_min_score >= 0.0 && finite(c.output_min_score)))
+  if (!(c.output_min_score >= 0.0 && std::isfinite(c.output_min_score)))
     return "core: output_min_score must be finite and >= 0 (above 1: never)";
   const ConfidenceWeights& w = c.confidence;
-  if (!(finite(w.score) && finite(w.shape) && finite(w.fit) && finite(w.hits) && finite(w.bias)))
+  if (!(std::isfinite(w.score) && std::isfinite(w.shape) && std::isfinite(w.fit) && std::isfinite(w.hits) &&
+        std::isfinite(w.bias)))
     return "core: confidence_w_score, _shape, _fit, _hits and confidence_bias must be finite";
   // PnP and prior renderer.
-  if (c.pnp_epnp_below < 0 || !(c.pnp_retry_rms_px >= 0.0 && finite(c.pnp_retry_rms_px)))
+  if (c.pnp_epnp_below < 0 || !(c.pnp_retry_rms_px >= 0.0 && std::isfinite(c.pnp_retry_rms_px)))
     return "core: pnp_epnp_below >= 0 and a finite pnp_retry_rms_px >= 0 required";
   if (!unit(c.prior_min_score) || !(c.prior_min_overlap > 0.0 && c.prior_min_overlap < 1.0))
     return "core: prior_min_score must lie in [0, 1] and prior_min_overlap in (0, 1)";
