@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include <cv_bridge/cv_bridge.h>
+#include <image_transport/camera_common.h>
 #include <image_transport/image_transport.h>
 #include <ros/ros.h>
 
@@ -51,16 +52,19 @@ TEST(HdFramesTest, CuboidsFromTheThirdFrameAt1280x720) {
   ros::Subscriber sub = nh.subscribe<TrackedCuboidArray>(
       output_topic, 10, [&](const TrackedCuboidArray::ConstPtr& m) { received.push_back(*m); });
   image_transport::ImageTransport it(nh);
-  image_transport::CameraPublisher pub = it.advertiseCamera(image_topic, 1);
-  centerpose_track_test::waitUntilConnected(sub, pub);
-  ASSERT_GT(pub.getNumSubscribers(), 0u) << "tracker does not subscribe " << image_topic;
+  image_transport::Publisher image_pub = it.advertise(image_topic, 1);
+  ros::Publisher info_pub = nh.advertise<sensor_msgs::CameraInfo>(image_transport::getCameraInfoTopic(image_topic), 1);
+  centerpose_track_test::waitUntilConnected(sub, image_pub, info_pub);
+  ASSERT_GT(image_pub.getNumSubscribers(), 0u) << "tracker does not subscribe " << image_topic;
+  ASSERT_GT(info_pub.getNumSubscribers(), 0u) << "tracker does not subscribe its camera_info";
 
   for (int k = 0; k < o.num_frames; ++k) {
     const render::RenderedFrame frame = renderer.render(k);
     std_msgs::Header header;
     header.stamp = ros::Time(1700000000.0 + k / 30.0);
     header.frame_id = "hd_optical_frame";
-    pub.publish(*cv_bridge::CvImage(header, "bgr8", frame.image_bgr).toImageMsg(), cameraInfo(camera, header));
+    info_pub.publish(cameraInfo(camera, header));
+    image_pub.publish(*cv_bridge::CvImage(header, "bgr8", frame.image_bgr).toImageMsg());
     const ros::WallTime wait_until = ros::WallTime::now() + ros::WallDuration(20.0);
     while (int(received.size()) <= k && ros::WallTime::now() < wait_until) {
       ros::spinOnce();

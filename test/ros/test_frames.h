@@ -5,6 +5,7 @@
 #include <string>
 
 #include <image_transport/camera_publisher.h>
+#include <image_transport/publisher.h>
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
@@ -44,6 +45,20 @@ inline void waitUntilConnected(const ros::Subscriber& output, const image_transp
                                double timeout_s = 30.0) {
   const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
   while ((output.getNumPublishers() == 0 || camera.getNumSubscribers() == 0) && ros::WallTime::now() < deadline) {
+    ros::spinOnce();
+    ros::WallDuration(0.05).sleep();
+  }
+}
+
+// The same for a test that publishes each frame once and waits for its answer:
+// image and camera_info on their own publishers, so that it can wait until the
+// tracker is connected to both (a CameraPublisher counts the larger of the two,
+// and a frame whose CameraInfo went out before that link is never paired).
+inline void waitUntilConnected(const ros::Subscriber& output, const image_transport::Publisher& image,
+                               const ros::Publisher& info, double timeout_s = 30.0) {
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
+  while ((output.getNumPublishers() == 0 || image.getNumSubscribers() == 0 || info.getNumSubscribers() == 0) &&
+         ros::WallTime::now() < deadline) {
     ros::spinOnce();
     ros::WallDuration(0.05).sleep();
   }
