@@ -92,6 +92,9 @@ def parse_args(argv=None):
                         "(either way), as a canonical-label track's prior is once the view has turned")
     p.add_argument("--export-dir", default=os.path.join(REPO, "models"), help="where the ONNX + YAML go at the end")
     p.add_argument("--no-export", action="store_true")
+    p.add_argument("--export-tracker", action="append", default=[], metavar="KEY=VALUE",
+                   help="a tracker constant tuned for this network, written into the exported description "
+                        "(repeatable; export.py --tracker has the keys)")
     # Data generation (only when --data is missing or empty).
     p.add_argument("--renderer", default=None, help="render_sequences binary (default: found in the catkin workspace)")
     # Many short sequences: a scene is what the network must generalise over
@@ -118,6 +121,10 @@ def parse_args(argv=None):
         p.error("--kld-b: b must be positive")
     if a.negative_prob > 0 and not a.negative_photos:
         p.error("--negative-prob needs --negative-photos")
+    try:  # refused here, not after hours of training
+        a.tracker_constants = E.parse_tracker_constants(a.export_tracker)
+    except ValueError as e:
+        p.error(f"--export-tracker: {e}")
     return a
 
 
@@ -404,7 +411,8 @@ def train(a):
         return 128 + stop["signal"], net
     if not a.no_export:
         diffs = E.export_model(net.eval(), a.export_dir, a.name, a.category, input_px, threads=a.threads,
-                               corner_labels=a.labels)
+                               corner_labels=a.labels, tracker_constants=a.tracker_constants,
+                               provenance=f"run {a.name}, step {step}")
         if max(diffs.values()) > 1e-4:
             print("WARNING: torch vs cv2.dnn parity above 1e-4 of max(1, |value|)", flush=True)
             return 1, net

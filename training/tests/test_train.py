@@ -5,7 +5,7 @@ import os
 import sys
 import tempfile
 import unittest
-from contextlib import redirect_stdout
+from contextlib import redirect_stderr, redirect_stdout
 
 import numpy as np
 import torch
@@ -156,6 +156,32 @@ class WeightsOnlyResumeTest(unittest.TestCase):
             resumed = torch.load(os.path.join(d, "b", "last.pt"))
             self.assertEqual(resumed["step"], 5)
             self.assertIn("optimizer", resumed)
+
+
+class ExportAtTheEndTest(unittest.TestCase):
+    def test_the_export_says_run_and_step_and_carries_tracker_constants(self):
+        import cv2
+        with tempfile.TemporaryDirectory() as d:
+            args = [x for x in tiny_run_args(d) if x != "--no-export"]
+            out = os.path.join(d, "export")
+            with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()):
+                rc, _ = TR.train(TR.parse_args(args + ["--out", os.path.join(d, "run"), "--steps", "2",
+                                                       "--name", "tiny_end", "--export-dir", out,
+                                                       "--export-tracker", "process_noise_px2=0.5",
+                                                       "--export-tracker", "output_min_score=0.7"]))
+            self.assertEqual(rc, 0)
+            path = os.path.join(out, "tiny_end.yaml")
+            with open(path) as f:
+                first_comment = next(line for line in f if line.startswith("#"))
+            self.assertIn("run tiny_end, step 2", first_comment)  # what from_onnx.py reads back
+            fs = cv2.FileStorage(path, cv2.FILE_STORAGE_READ)
+            self.assertAlmostEqual(fs.getNode("process_noise_px2").real(), 0.5)
+            self.assertAlmostEqual(fs.getNode("output_min_score").real(), 0.7)
+
+    def test_a_bad_tracker_constant_is_refused_before_training(self):
+        for bad in ("process_noise=1", "output_min_score", "confidence_a=9"):
+            with self.assertRaises(SystemExit), redirect_stderr(io.StringIO()):
+                TR.parse_args(["--export-tracker", bad])
 
 
 class LossWeightArgumentTest(unittest.TestCase):
