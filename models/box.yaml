@@ -1,6 +1,6 @@
 %YAML:1.0
 ---
-# Written by centerpose_track_training.export (backbone movenet): run box_movenet_dr6, step 46000.
+# Written by centerpose_track_training.export (backbone movenet): run box_movenet_dr7, step 56000.
 name: box
 category: box
 architecture: centerpose_track
