@@ -7,6 +7,7 @@ import tempfile
 import unittest
 from contextlib import redirect_stderr, redirect_stdout
 
+import cv2
 import numpy as np
 import torch
 
@@ -160,7 +161,6 @@ class WeightsOnlyResumeTest(unittest.TestCase):
 
 class ExportAtTheEndTest(unittest.TestCase):
     def test_the_export_says_run_and_step_and_carries_tracker_constants(self):
-        import cv2
         with tempfile.TemporaryDirectory() as d:
             args = [x for x in tiny_run_args(d) if x != "--no-export"]
             out = os.path.join(d, "export")
