@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 namespace centerpose_track {
 
@@ -12,6 +13,11 @@ void DimensionFilter::reset() {
   sum_weight_.setZero();
   sum_weighted_value_.setZero();
   count_ = 0;
+}
+
+void DimensionFilter::swapWidthAndDepth() {
+  std::swap(sum_weight_.x(), sum_weight_.z());
+  std::swap(sum_weighted_value_.x(), sum_weighted_value_.z());
 }
 
 void DimensionFilter::update(const Eigen::Vector3d& dimensions_rel, const Eigen::Vector3d& sigma) {

@@ -324,6 +324,14 @@ void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsic
   const CuboidPose previous = track.pose;
   track.pose = pnp_.solve(track.corner_px, track.corner_sigma_px, use, track.dimensions_rel, camera,
                           previous.valid ? &previous : nullptr);
+  // Not in the paper: with labels that follow the view, a slow turn moves the
+  // detections' corner labels a corner at a time, each frame too little for a
+  // relabel, and the filtered corners end a quarter turn from the fused width
+  // and depth, which then fit them several times worse than swapped (frames
+  // on end at the fused history's weight). Then the history is swapped.
+  if (track.pose.valid && p.relabel_quarter_turn && track.pose.reprojection_error_px > p.pnp_retry_rms_px &&
+      p.use_dimension_filter && filters.dimensions.initialised())
+    swapWidthAndDepthIfBetter(track, filters, use, camera);
   // Not in the paper: width and depth refined with the pose from the corners,
   // the filtered dimensions as the prior (the filter keeps its own estimate).
   if (track.pose.valid && p.pnp_refine_dimensions)
@@ -348,6 +356,18 @@ void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsic
     track.reprojected_px[0] = track.center_px;
     for (int i = 0; i < kNumCorners; ++i) track.reprojected_px[i + 1] = track.corner_px[i];
   }
+}
+
+void Tracker::swapWidthAndDepthIfBetter(Track& track, TrackFilters& filters, const CornerMask& use,
+                                        const CameraIntrinsics& camera) {
+  const Eigen::Vector3d swapped(track.dimensions_rel.z(), track.dimensions_rel.y(), track.dimensions_rel.x());
+  const CuboidPose turned = pnp_.solve(track.corner_px, track.corner_sigma_px, use, swapped, camera);
+  if (!turned.valid || !(turned.reprojection_error_px < kQuarterTurnFitRatio * track.pose.reprojection_error_px))
+    return;
+  filters.dimensions.swapWidthAndDepth();
+  track.dimensions_rel = filters.dimensions.dimensions(swapped);
+  track.dimensions_sigma = filters.dimensions.sigma();
+  track.pose = turned;
 }
 
 CuboidPose solveDetection(const Detection& detection, const CameraIntrinsics& camera, const Letterbox& letterbox,

@@ -65,3 +65,20 @@ TEST(DimensionFilterTest, IgnoresNonFiniteComponentsAndStartsUnknown) {
   EXPECT_FALSE(filter.initialised());
   EXPECT_EQ(filter.count(), 0);
 }
+
+TEST(DimensionFilterTest, SwappingWidthAndDepthSwapsTheWholeHistory) {
+  DimensionFilter f;
+  f.update(Eigen::Vector3d(0.3, 1.0, 0.8), Eigen::Vector3d(0.1, 0.05, 0.2));
+  f.update(Eigen::Vector3d(0.4, 1.0, 0.9), Eigen::Vector3d(0.2, 0.05, 0.1));
+  const Eigen::Vector3d d = f.dimensions(), s = f.sigma();
+  f.swapWidthAndDepth();
+  EXPECT_DOUBLE_EQ(f.dimensions().x(), d.z());
+  EXPECT_DOUBLE_EQ(f.dimensions().y(), d.y());
+  EXPECT_DOUBLE_EQ(f.dimensions().z(), d.x());
+  EXPECT_DOUBLE_EQ(f.sigma().x(), s.z());
+  EXPECT_DOUBLE_EQ(f.sigma().z(), s.x());
+  // Later measurements fuse with the swapped history.
+  f.update(Eigen::Vector3d(0.85, 1.0, 0.35), Eigen::Vector3d(0.1, 0.05, 0.1));
+  EXPECT_GT(f.dimensions().x(), 0.8);
+  EXPECT_LT(f.dimensions().z(), 0.4);
+}

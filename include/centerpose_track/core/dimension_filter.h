@@ -24,6 +24,9 @@ class DimensionFilter {
   // sigma = (sum sigma_i^-2)^(-1/2); infinity for components never measured.
   Eigen::Vector3d sigma() const;
 
+  // The same history with width and depth exchanged (a quarter turn about up).
+  void swapWidthAndDepth();
+
   bool initialised() const { return (sum_weight_.array() > 0.0).all(); }
   int count() const { return count_; }
 

@@ -70,6 +70,11 @@ class Tracker {
   void updateMatched(Track& track, TrackFilters& filters, const Detection& detection);
   void coast(Track& track, TrackFilters& filters);
   void turnHalfAboutUp(Track& track, TrackFilters& filters);
+  // The fused width and depth exchanged when that fits the track's corners at
+  // most kQuarterTurnFitRatio times as far off (refresh() says when it is tried).
+  void swapWidthAndDepthIfBetter(Track& track, TrackFilters& filters, const CornerMask& use,
+                                 const CameraIntrinsics& camera);
+  static constexpr double kQuarterTurnFitRatio = 0.5;
   // Corners, confidences, dimensions, PnP, reprojection and the output gate.
   void refresh(Track& track, TrackFilters& filters, const CameraIntrinsics& camera);
   // Converts the pixel constants for this letterbox's scale (resets on a change).
