@@ -122,7 +122,7 @@ core:
   confidence_c: 0.15
   # pnp_min_confidence: 0.15   # (*) corners below this k are left out of PnP
   # output_min_mean_confidence: 0.25  # (*) a track is published only above this mean k
-  # output_min_score: 1.01     # (*) ... or, up to confirm_hits, while matched to a detection scoring at least this, its mean corner std within 2 x confidence_a (above 1: never)
+  # output_min_score: 1.01     # (*) ... or, up to confirm_hits or while out the frame before, while matched to a detection scoring at least this, its mean corner std within 2 x confidence_a (above 1: never)
   # The published confidence (ranks the boxes; not in the paper), a logistic model:
   # logit(c) = w_score logit(score) + w_shape log(shape std / value) + w_fit log(PnP error / box
   # diagonal) + w_hits log(matched frames) + bias, fitted by scripts/fit_confidence.py on tuning

@@ -313,10 +313,14 @@ void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsic
   // first views of a network whose corner stds are honest but large), if that
   // std is within twice the confidence's zero point (a): solved on all its
   // finite corners, weighted by their std, and out, as frame by frame would put
-  // that detection out. After that, its corners' confidence alone decides.
+  // that detection out. After that, such a detection keeps a track that was
+  // out in the previous frame out (no gap of a few frames between the first
+  // views and the fused corners' confidence passing the gate); a track that
+  // is not out needs its corners' confidence alone.
   const double mean_k = sum_k / kNumCorners;
+  const bool was_out = track.output;  // the previous frame's, set below
   const bool vouched = mean_k <= p.output_min_mean_confidence && track.consecutive_misses == 0 &&
-                       track.hits <= p.confirm_hits && track.score >= p.output_min_score &&
+                       (track.hits <= p.confirm_hits || was_out) && track.score >= p.output_min_score &&
                        sum_sigma_px / kNumCorners <= 2.0 * p.confidence_a;
   CornerMask use;
   for (int i = 0; i < kNumCorners; ++i)

@@ -292,6 +292,45 @@ TEST(TrackerTest, AConfidentDetectionVouchesForItsTrackButNotForAnyCorners) {
   }
 }
 
+// After its first views, a track that is out stays out while its detections
+// vouch for it (score at least output_min_score, corner std within 2 a) and its
+// fused corners' confidence is still under the gate: no gap of a few frames.
+// Once a detection is weak, the gate alone decides again, and a track that is
+// not out is not vouched for after its first views.
+TEST(TrackerTest, ATrackThatIsOutStaysOutWhileItsDetectionsVouchForIt) {
+  int a, b;
+  const SimObject object = crossingScene(5, &a, &b)[0];
+  CoreParams params;
+  params.output_min_score = 0.6;
+  const CameraIntrinsics cam = testCamera();
+  const Letterbox letterbox(cam.width, cam.height, 512);
+  Noise noise;
+  noise.corner_px = 9.0 / letterbox.inputPerImagePx();  // input px per axis: 12.7 in all, k = 0 at a = 7.2, 2 a = 14.4
+  // Out per frame, for detection scores given per frame.
+  auto run = [&](const std::vector<double>& scores) {
+    Tracker tracker{params};
+    std::mt19937 rng(5);
+    std::vector<bool> out;
+    for (size_t f = 0; f < scores.size(); ++f) {
+      Detection d = simulateDetection(cam, object, int(f) + 1, noise, true, rng);
+      d.score = scores[f];
+      const std::vector<Track>& tracks = tracker.step({d}, cam, letterbox);
+      EXPECT_EQ(tracks.size(), 1u);
+      out.push_back(!tracks.empty() && tracks[0].output);
+    }
+    return out;
+  };
+  const std::vector<bool> strong = run(std::vector<double>(10, 0.9));
+  for (int f = 0; f < 10; ++f) EXPECT_TRUE(strong[f]) << "frame " << f + 1;
+  // Weak from frame 4 (after the first views): out while vouched, then held back;
+  // strong again at frame 7: not out before, so not vouched for (from frame 8
+  // the fused corners pass the gate on their own).
+  const std::vector<bool> dip = run({0.9, 0.9, 0.9, 0.5, 0.5, 0.5, 0.9, 0.9, 0.9, 0.9});
+  for (int f = 0; f < 3; ++f) EXPECT_TRUE(dip[f]) << "frame " << f + 1;
+  for (int f = 3; f < 7; ++f) EXPECT_FALSE(dip[f]) << "frame " << f + 1;
+  EXPECT_TRUE(dip[9]);
+}
+
 // What every front end checks (the node's core/ parameters, evaluate and
 // track_video flags): a confidence whose zero point is not above its 1 - c
 // point would make k grow with the corner std.

@@ -85,8 +85,9 @@ struct CoreParams {
   // corner stds are honest but larger keeps a new track out for more frames.
   double pnp_min_confidence = 0.15;  // corners with k below are left out of PnP [k]
   double output_min_mean_confidence = 0.25;  // tracks output only above this mean k
-  // ... or, up to its confirming frame, while matched to a detection scoring at
-  // least this, its mean corner std within 2 x confidence_a (Tracker::refresh)
+  // ... or, up to its confirming frame or while out the frame before, while
+  // matched to a detection scoring at least this, its mean corner std within
+  // 2 x confidence_a (Tracker::refresh)
   // [score, 0..1; above 1: never].
   double output_min_score = 1.01;
   // Track::confidence (boxConfidence; not in the paper): how likely the box is

@@ -40,7 +40,8 @@ class Tracker {
   // One frame (SPEC 4.3-4.8). Ids start at 1, strictly increase and are never
   // reused. Returns every live track; Track::output says which pass the gate
   // (valid pose and mean corner confidence above output_min_mean_confidence,
-  // or, up to confirm_hits, a detection scoring output_min_score or more):
+  // or, up to confirm_hits or while out the frame before, a detection scoring
+  // output_min_score or more):
   // a track with good detections is out from its first frame, as TENTATIVE
   // until confirm_hits. `letterbox` (the frame's map into the network input)
   // converts the pixel constants to image px; a frame of another scale than
