@@ -107,7 +107,7 @@ core:
   # The next two follow the model's corner labels unless set here: annotated
   # labels false and 3, canonical labels (models/box.yaml) true and 0.
   # relabel_quarter_turn: false  # ... and one a quarter turn about up from it (x and z swapped); also a
-  #                              # track whose corners fit its width and depth swapped 2x better swaps them
+  #                              # track whose corners (and detections) fit its width and depth swapped swaps them
   # half_turn_track_after: 3     # ... but after that many in a row the track is turned instead (0: never)
   new_thresh: 0.3              # a detection starts a track above this score
   max_age: 5                   # frames a track coasts unmatched before it dies

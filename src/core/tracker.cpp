@@ -161,6 +161,7 @@ void Tracker::updateMatched(Track& track, TrackFilters& filters, const Detection
   const CornerArray* velocity_px = detection.has_tracking ? &velocity : nullptr;
   filters.corners.update(detection.corner_px, detection.corner_sigma_px, velocity_px);
   filters.dimensions.update(detection.dimensions_rel, detection.dimensions_sigma);
+  filters.last_dimensions_rel = detection.dimensions_rel;
   if (!params_.use_kalman_filter) {  // "w/o filtering": the detection as it is
     track.corner_px = detection.corner_px;
     track.corner_sigma_px = detection.corner_sigma_px;
@@ -332,10 +333,15 @@ void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsic
   // detections' corner labels a corner at a time, each frame too little for a
   // relabel, and the filtered corners end a quarter turn from the fused width
   // and depth, which then fit them several times worse than swapped (frames
-  // on end at the fused history's weight). Then the history is swapped.
+  // on end at the fused history's weight). Then the history is swapped, when
+  // the detection's own width and depth say so too and that has held for a
+  // few frames in a row (corners alone turned a near-cube's history on the
+  // real cube, where the detections kept their width and depth).
   if (track.pose.valid && p.relabel_quarter_turn && track.pose.reprojection_error_px > p.pnp_retry_rms_px &&
-      p.use_dimension_filter && filters.dimensions.initialised())
+      p.use_dimension_filter && filters.dimensions.initialised() && track.consecutive_misses == 0)
     swapWidthAndDepthIfBetter(track, filters, use, camera);
+  else
+    filters.swap_fits_better_in_a_row = 0;
   // Not in the paper: width and depth refined with the pose from the corners,
   // the filtered dimensions as the prior (the filter keeps its own estimate).
   if (track.pose.valid && p.pnp_refine_dimensions)
@@ -364,10 +370,23 @@ void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsic
 
 void Tracker::swapWidthAndDepthIfBetter(Track& track, TrackFilters& filters, const CornerMask& use,
                                         const CameraIntrinsics& camera) {
-  const Eigen::Vector3d swapped(track.dimensions_rel.z(), track.dimensions_rel.y(), track.dimensions_rel.x());
-  const CuboidPose turned = pnp_.solve(track.corner_px, track.corner_sigma_px, use, swapped, camera);
-  if (!turned.valid || !(turned.reprojection_error_px < kQuarterTurnFitRatio * track.pose.reprojection_error_px))
+  const Eigen::Vector3d& h = track.dimensions_rel;
+  const Eigen::Vector3d& d = filters.last_dimensions_rel;
+  const Eigen::Vector3d swapped(h.z(), h.y(), h.x());
+  // Log-ratio distances of the detection's width and depth from the history's, as it is and swapped.
+  const double as_is = std::abs(std::log(d.x() / h.x())) + std::abs(std::log(d.z() / h.z()));
+  const double turned_away = std::abs(std::log(d.x() / h.z())) + std::abs(std::log(d.z() / h.x()));
+  if (!(turned_away < as_is)) {
+    filters.swap_fits_better_in_a_row = 0;
     return;
+  }
+  const CuboidPose turned = pnp_.solve(track.corner_px, track.corner_sigma_px, use, swapped, camera);
+  if (!turned.valid || !(turned.reprojection_error_px < kQuarterTurnFitRatio * track.pose.reprojection_error_px)) {
+    filters.swap_fits_better_in_a_row = 0;
+    return;
+  }
+  if (++filters.swap_fits_better_in_a_row < kQuarterTurnFrames) return;
+  filters.swap_fits_better_in_a_row = 0;
   filters.dimensions.swapWidthAndDepth();
   track.dimensions_rel = filters.dimensions.dimensions(swapped);
   track.dimensions_sigma = filters.dimensions.sigma();

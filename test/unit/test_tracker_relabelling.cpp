@@ -188,38 +188,49 @@ TEST(TrackerTest, TrackBornHalfTurnedIsTurnedBackWhenDetectionsAgreeAgainstIt) {
 // A network on canonical labels that moves its corner labels a quarter turn
 // about up a little at a time (over 20 frames, so that no single detection is
 // relabelled) ends with corners labelled a quarter turn from the track's fused
-// width and depth. The track swaps its width and depth then, and fits its
-// corners again, instead of keeping the old history against them.
+// width and depth. When its detections' width and depth have turned with
+// them, the track swaps its fused width and depth and fits its corners again,
+// instead of keeping the old history against them; when only the corners
+// moved, it keeps its history.
 TEST(TrackerTest, CornerLabelsThatSlideAQuarterTurnSwapTheFusedWidthAndDepth) {
   const CameraIntrinsics cam = testCamera();
   CornerArray truth;
   SimObject object = stillObject(cam, &truth);
   object.dims_rel = Eigen::Vector3d(1.6, 1.0, 0.7);
-  double width_by_mode[2], rms_px_by_mode[2];
-  for (bool quarter_turns : {false, true}) {
+  // The track's width and its PnP fit at frame 80.
+  auto run = [&](bool quarter_turns, bool dimensions_turn, double* rms_px) {
     CoreParams params;
     params.relabel_quarter_turn = quarter_turns;
     Tracker tracker(params);
     std::mt19937 rng(5);
+    double width = 0.0;
     for (int f = 1; f <= 80; ++f) {
       Detection d = simulateDetection(cam, object, f, Noise(), true, rng);
       const Detection turned = quarterTurned(d);
       const double t = std::clamp((f - 40) / 20.0, 0.0, 1.0);  // 0 up to frame 40, 1 from frame 60
       for (int i = 0; i < kNumCorners; ++i) d.corner_px[i] = (1.0 - t) * d.corner_px[i] + t * turned.corner_px[i];
-      d.dimensions_rel = (1.0 - t) * d.dimensions_rel + t * turned.dimensions_rel;
+      if (dimensions_turn) d.dimensions_rel = (1.0 - t) * d.dimensions_rel + t * turned.dimensions_rel;
       const std::vector<Track>& tracks = tracker.step({d}, cam, kLetterbox);
-      ASSERT_EQ(tracks.size(), 1u);
-      width_by_mode[quarter_turns] = tracks[0].dimensions_rel.x();
-      rms_px_by_mode[quarter_turns] = tracks[0].pose.reprojection_error_px;
+      EXPECT_EQ(tracks.size(), 1u);
+      if (tracks.empty()) return 0.0;
+      width = tracks[0].dimensions_rel.x();
+      *rms_px = tracks[0].pose.reprojection_error_px;
     }
-  }
-  std::printf("width %.3f / %.3f, rms %.2f / %.2f px (quarter turns off / on)\n", width_by_mode[0], width_by_mode[1],
-              rms_px_by_mode[0], rms_px_by_mode[1]);
+    return width;
+  };
+  double rms_off = 0.0, rms_on = 0.0, rms_corners_only = 0.0;
+  const double width_off = run(false, true, &rms_off);
+  const double width_on = run(true, true, &rms_on);
+  const double width_corners_only = run(true, false, &rms_corners_only);
+  std::printf("width %.3f / %.3f / %.3f, rms %.2f / %.2f / %.2f px (quarter turns off / on / on, corners only)\n",
+              width_off, width_on, width_corners_only, rms_off, rms_on, rms_corners_only);
   // The same box labelled a quarter turn on: width 0.7 (the old depth; the
-  // history keeps the slide's in-between shapes, 0.79 here).
-  EXPECT_NEAR(width_by_mode[1], 0.7, 0.15);
-  EXPECT_LT(rms_px_by_mode[1], 2.0 * Noise().corner_px);
+  // history keeps the slide's in-between shapes, 0.8 here).
+  EXPECT_NEAR(width_on, 0.7, 0.15);
+  EXPECT_LT(rms_on, 2.5 * Noise().corner_px);
   // Without the swap (quarter turns off), 20 frames on, still the old width and a poor fit.
-  EXPECT_GT(width_by_mode[0], 1.2);
-  EXPECT_GT(rms_px_by_mode[0], 3.0 * rms_px_by_mode[1]);
+  EXPECT_GT(width_off, 1.2);
+  EXPECT_GT(rms_off, 3.0 * rms_on);
+  // Detections that keep their width and depth: no swap.
+  EXPECT_GT(width_corners_only, 1.4);
 }

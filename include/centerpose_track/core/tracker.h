@@ -65,17 +65,22 @@ class Tracker {
     DimensionFilter dimensions;
     Eigen::Vector2d center_velocity_px{0, 0};  // per frame, moves coasting tracks
     int half_turns_in_a_row = 0;               // matched detections relabelled in a row
+    int swap_fits_better_in_a_row = 0;         // frames whose corners fit width and depth swapped
+    Eigen::Vector3d last_dimensions_rel{1, 1, 1};  // the last matched detection's, relabelled
   };
 
   void birth(const Detection& detection, const CameraIntrinsics& camera);
   void updateMatched(Track& track, TrackFilters& filters, const Detection& detection);
   void coast(Track& track, TrackFilters& filters);
   void turnHalfAboutUp(Track& track, TrackFilters& filters);
-  // The fused width and depth exchanged when that fits the track's corners at
-  // most kQuarterTurnFitRatio times as far off (refresh() says when it is tried).
+  // The fused width and depth exchanged when, in kQuarterTurnFrames frames in
+  // a row, that fits the track's corners at most kQuarterTurnFitRatio times as
+  // far off and the matched detection's width and depth are nearer swapped
+  // (refresh() says when it is tried).
   void swapWidthAndDepthIfBetter(Track& track, TrackFilters& filters, const CornerMask& use,
                                  const CameraIntrinsics& camera);
   static constexpr double kQuarterTurnFitRatio = 0.5;
+  static constexpr int kQuarterTurnFrames = 3;
   // Corners, confidences, dimensions, PnP, reprojection and the output gate.
   void refresh(Track& track, TrackFilters& filters, const CameraIntrinsics& camera);
   // Converts the pixel constants for this letterbox's scale (resets on a change).
