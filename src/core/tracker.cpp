@@ -334,9 +334,8 @@ void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsic
   // relabel, and the filtered corners end a quarter turn from the fused width
   // and depth, which then fit them several times worse than swapped (frames
   // on end at the fused history's weight). Then the history is swapped, when
-  // the detection's own width and depth say so too and that has held for a
-  // few frames in a row (corners alone turned a near-cube's history on the
-  // real cube, where the detections kept their width and depth).
+  // the detection's own width and depth say so too and both have held for a
+  // few frames in a row: one frame's odd corners are not a turn.
   if (track.pose.valid && p.relabel_quarter_turn && track.pose.reprojection_error_px > p.pnp_retry_rms_px &&
       p.use_dimension_filter && filters.dimensions.initialised() && track.consecutive_misses == 0)
     swapWidthAndDepthIfBetter(track, filters, use, camera);
