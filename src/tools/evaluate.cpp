@@ -57,6 +57,8 @@ void usage() {
          "  --process-noise PX2   Kalman process noise Q [network-input px^2] (default: the model\n"
          "                        description's, else 0.032)\n"
          "  --relabel 0|1         relabel detections turned half a turn against their track (default 1)\n"
+         "  --relabel-quarter 0|1  ... and a quarter turn, with the fused width/depth swap of a track whose\n"
+         "                        corners and detections turned (default: on for canonical corner labels)\n"
          "  --half-turn-track-after N  turn the track instead after N such detections in a row (default 3; 0: never)\n"
          "  --refine-dims 0|1     width and depth refined with the pose (default 0)\n"
          "  --output-min-confidence K  the output gate: tracks out above this mean corner confidence\n"
