@@ -336,11 +336,19 @@ void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsic
   // on end at the fused history's weight). Then the history is swapped, when
   // the detection's own width and depth say so too and both have held for a
   // few frames in a row: one frame's odd corners are not a turn.
-  if (track.pose.valid && p.relabel_quarter_turn && track.pose.reprojection_error_px > p.pnp_retry_rms_px &&
-      p.use_dimension_filter && filters.dimensions.initialised() && track.consecutive_misses == 0)
-    swapWidthAndDepthIfBetter(track, filters, use, camera);
-  else
+  CuboidPose turned;
+  const bool turn_fits = track.pose.valid && p.relabel_quarter_turn &&
+                         track.pose.reprojection_error_px > p.pnp_retry_rms_px && p.use_dimension_filter &&
+                         filters.dimensions.initialised() && track.consecutive_misses == 0 &&
+                         widthAndDepthFitSwapped(track, filters, use, camera, &turned);
+  filters.swap_fits_better_in_a_row = turn_fits ? filters.swap_fits_better_in_a_row + 1 : 0;
+  if (filters.swap_fits_better_in_a_row >= kQuarterTurnFrames) {
     filters.swap_fits_better_in_a_row = 0;
+    filters.dimensions.swapWidthAndDepth();
+    track.dimensions_rel = filters.dimensions.dimensions(track.dimensions_rel);
+    track.dimensions_sigma = filters.dimensions.sigma();
+    track.pose = turned;
+  }
   // Not in the paper: width and depth refined with the pose from the corners,
   // the filtered dimensions as the prior (the filter keeps its own estimate).
   if (track.pose.valid && p.pnp_refine_dimensions)
@@ -367,29 +375,16 @@ void Tracker::refresh(Track& track, TrackFilters& filters, const CameraIntrinsic
   }
 }
 
-void Tracker::swapWidthAndDepthIfBetter(Track& track, TrackFilters& filters, const CornerMask& use,
-                                        const CameraIntrinsics& camera) {
+bool Tracker::widthAndDepthFitSwapped(const Track& track, const TrackFilters& filters, const CornerMask& use,
+                                      const CameraIntrinsics& camera, CuboidPose* turned) const {
   const Eigen::Vector3d& h = track.dimensions_rel;
   const Eigen::Vector3d& d = filters.last_dimensions_rel;
-  const Eigen::Vector3d swapped(h.z(), h.y(), h.x());
   // Log-ratio distances of the detection's width and depth from the history's, as it is and swapped.
   const double as_is = std::abs(std::log(d.x() / h.x())) + std::abs(std::log(d.z() / h.z()));
-  const double turned_away = std::abs(std::log(d.x() / h.z())) + std::abs(std::log(d.z() / h.x()));
-  if (!(turned_away < as_is)) {
-    filters.swap_fits_better_in_a_row = 0;
-    return;
-  }
-  const CuboidPose turned = pnp_.solve(track.corner_px, track.corner_sigma_px, use, swapped, camera);
-  if (!turned.valid || !(turned.reprojection_error_px < kQuarterTurnFitRatio * track.pose.reprojection_error_px)) {
-    filters.swap_fits_better_in_a_row = 0;
-    return;
-  }
-  if (++filters.swap_fits_better_in_a_row < kQuarterTurnFrames) return;
-  filters.swap_fits_better_in_a_row = 0;
-  filters.dimensions.swapWidthAndDepth();
-  track.dimensions_rel = filters.dimensions.dimensions(swapped);
-  track.dimensions_sigma = filters.dimensions.sigma();
-  track.pose = turned;
+  const double swapped = std::abs(std::log(d.x() / h.z())) + std::abs(std::log(d.z() / h.x()));
+  if (!(swapped < as_is)) return false;  // first: the PnP below only when the detection agrees
+  *turned = pnp_.solve(track.corner_px, track.corner_sigma_px, use, Eigen::Vector3d(h.z(), h.y(), h.x()), camera);
+  return turned->valid && turned->reprojection_error_px < kQuarterTurnFitRatio * track.pose.reprojection_error_px;
 }
 
 CuboidPose solveDetection(const Detection& detection, const CameraIntrinsics& camera, const Letterbox& letterbox,

@@ -73,12 +73,12 @@ class Tracker {
   void updateMatched(Track& track, TrackFilters& filters, const Detection& detection);
   void coast(Track& track, TrackFilters& filters);
   void turnHalfAboutUp(Track& track, TrackFilters& filters);
-  // The fused width and depth exchanged when, in kQuarterTurnFrames frames in
-  // a row, that fits the track's corners at most kQuarterTurnFitRatio times as
-  // far off and the matched detection's width and depth are nearer swapped
-  // (refresh() says when it is tried).
-  void swapWidthAndDepthIfBetter(Track& track, TrackFilters& filters, const CornerMask& use,
-                                 const CameraIntrinsics& camera);
+  // Whether the track's fused width and depth exchanged fit its corners at
+  // most kQuarterTurnFitRatio times as far off (that pose in *turned) while
+  // the matched detection's width and depth are nearer exchanged too; refresh()
+  // swaps the history after kQuarterTurnFrames such frames in a row.
+  bool widthAndDepthFitSwapped(const Track& track, const TrackFilters& filters, const CornerMask& use,
+                               const CameraIntrinsics& camera, CuboidPose* turned) const;
   static constexpr double kQuarterTurnFitRatio = 0.5;
   static constexpr int kQuarterTurnFrames = 3;
   // Corners, confidences, dimensions, PnP, reprojection and the output gate.
