@@ -171,9 +171,10 @@ std::string DemoSummary::toText() const {
     << "matched_metric: " << matched_metric << " (support plane: " << matched_support_plane << ")\n"
     << "median_dimension_error_rel: " << median_dimension_error_rel << "  (largest of the 3 axes; metric outputs)\n";
   for (const auto& kv : ids_per_object) {
+    // The ids themselves, then how many: "2 (1 id)" is one track, id 2.
     o << "track_ids_of_object_" << kv.first << ":";
     for (int id : kv.second) o << " " << id;
-    o << "\n";
+    o << " (" << kv.second.size() << (kv.second.size() == 1 ? " id" : " ids") << ")\n";
   }
   return o.str();
 }
