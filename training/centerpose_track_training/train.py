@@ -2,6 +2,7 @@
 renders synthetic sequences if the data folder is missing, trains with Adam and
 gradient-norm clipping, checkpoints / resumes, plots the losses, exports ONNX."""
 import argparse
+import copy
 import json
 import os
 import signal
@@ -58,6 +59,10 @@ def parse_args(argv=None):
     p.add_argument("--lr-drops", type=float, nargs="*", default=[0.6, 0.85],
                    help="fractions of --steps where the rate drops 10x")
     p.add_argument("--clip-grad", type=float, default=100.0)
+    p.add_argument("--ema-decay", type=float, default=0.0,
+                   help="keep an exponential moving average of the weights with this decay per step (e.g. 0.999) "
+                        "and export it instead of the last step's weights (0: off). Batches of 8 leave the "
+                        "weights noisy from step to step; their average sits nearer the minimum")
     p.add_argument("--loss-weight", nargs="*", default=[], metavar="TERM=W",
                    help=f"override loss weights (terms: {', '.join(L.DEFAULT_WEIGHTS)})")
     p.add_argument("--kld-b", nargs="*", default=[], metavar="TERM=B", dest="kld_b_terms",
@@ -251,10 +256,46 @@ def parameter_groups(net, backbone_lr_scale, early_blocks=None):
     return [dict(params=rest, lr_scale=1.0), dict(params=pretrained, lr_scale=backbone_lr_scale)]
 
 
-def save_checkpoint(path, net, opt, step, a, history):
+class WeightAverage:
+    """An exponential moving average of a network's weights (its state dict's
+    floating-point tensors; other tensors are copied). The decay ramps up as
+    (1 + n) / (10 + n) over the first updates n, so that the average is not
+    held at the weights it began from."""
+
+    def __init__(self, net, decay, state=None, updates=0):
+        self.decay = decay
+        self.updates = updates
+        own = net.state_dict()
+        self.state = {k: v.detach().clone() for k, v in own.items()} if state is None else \
+            {k: state[k].clone() for k in own}
+
+    def update(self, net):
+        self.updates += 1
+        d = min(self.decay, (1.0 + self.updates) / (10.0 + self.updates))
+        with torch.no_grad():
+            for k, v in net.state_dict().items():
+                if v.dtype.is_floating_point:
+                    self.state[k].mul_(d).add_(v.detach(), alpha=1.0 - d)
+                else:
+                    self.state[k].copy_(v)
+
+    def checkpoint(self):
+        return dict(state=self.state, updates=self.updates, decay=self.decay)
+
+    def averaged(self, net):
+        """A copy of net holding the averaged weights."""
+        out = copy.deepcopy(net)
+        out.load_state_dict(self.state)
+        return out
+
+
+def save_checkpoint(path, net, opt, step, a, history, average=None):
     tmp = path + ".tmp"
-    torch.save(dict(model=net.state_dict(), optimizer=opt.state_dict(), step=step, args=vars(a),
-                    history=pack_history(history)), tmp)
+    ckpt = dict(model=net.state_dict(), optimizer=opt.state_dict(), step=step, args=vars(a),
+                history=pack_history(history))
+    if average is not None:
+        ckpt["ema"] = average.checkpoint()
+    torch.save(ckpt, tmp)
     os.replace(tmp, path)  # atomic: a kill during the save keeps the previous checkpoint
 
 
@@ -360,6 +401,13 @@ def train(a):
                 for param in net.heads[name].parameters():
                     opt.state.pop(param, None)
                 print(f"head {name}: fresh weights", flush=True)
+    # The weight average carries on from the run's own checkpoint; a run begun
+    # from another one's starts its average at the weights it loaded.
+    average = None
+    if a.ema_decay > 0:
+        saved = ckpt.get("ema") if start_from == ckpt_path else None
+        average = WeightAverage(net, a.ema_decay, saved["state"], saved["updates"]) if saved else \
+            WeightAverage(net, a.ema_decay)
     print(f"{len(dataset)} samples in {len(dataset.sequences)} sequences, {M.count_parameters(net) / 1e6:.2f} M "
           f"parameters, input {input_px[0]}x{input_px[1]}, batch {a.batch_size}, {a.steps} steps -> {out}", flush=True)
 
@@ -389,17 +437,19 @@ def train(a):
             total.backward()
             grad_norm = torch.nn.utils.clip_grad_norm_(net.parameters(), a.clip_grad)
             opt.step()
+            if average is not None:
+                average.update(net)
             step += 1
             history.append(dict(step=step, total=float(total.detach()), terms=terms, grad_norm=float(grad_norm),
                                 lr=opt.param_groups[0]["lr"], time=time.time()))
             bar.update(1)
             bar.set_postfix(loss=f"{history[-1]['total']:.3f}", hm=f"{terms['hm']:.3f}", hps=f"{terms['hps']:.3f}")
             if step % a.checkpoint_every == 0:
-                save_checkpoint(ckpt_path, net, opt, step, a, history)
+                save_checkpoint(ckpt_path, net, opt, step, a, history, average)
                 plot_losses(history, os.path.join(out, "losses.png"))
     finally:
         bar.close()
-        save_checkpoint(ckpt_path, net, opt, step, a, history)
+        save_checkpoint(ckpt_path, net, opt, step, a, history, average)
         plot_losses(history, os.path.join(out, "losses.png"))
         with open(os.path.join(out, "history.json"), "w") as f:
             json.dump(history, f)
@@ -410,9 +460,13 @@ def train(a):
               flush=True)
         return 128 + stop["signal"], net
     if not a.no_export:
-        diffs = E.export_model(net.eval(), a.export_dir, a.name, a.category, input_px, threads=a.threads,
+        exported = average.averaged(net) if average is not None else net
+        provenance = f"run {a.name}, step {step}"
+        if average is not None:
+            provenance += f" (weights: moving average, decay {a.ema_decay:g} per step)"
+        diffs = E.export_model(exported.eval(), a.export_dir, a.name, a.category, input_px, threads=a.threads,
                                corner_labels=a.labels, tracker_constants=a.tracker_constants,
-                               provenance=f"run {a.name}, step {step}")
+                               provenance=provenance)
         if max(diffs.values()) > 1e-4:
             print("WARNING: torch vs cv2.dnn parity above 1e-4 of max(1, |value|)", flush=True)
             return 1, net

@@ -159,6 +159,49 @@ class WeightsOnlyResumeTest(unittest.TestCase):
             self.assertIn("optimizer", resumed)
 
 
+class WeightAverageTest(unittest.TestCase):
+    def test_the_average_ramps_its_decay_and_follows_the_weights(self):
+        net = torch.nn.Linear(2, 1)
+        with torch.no_grad():
+            net.weight.fill_(0.0)
+        average = TR.WeightAverage(net, decay=0.9)
+        with torch.no_grad():
+            net.weight.fill_(1.0)
+        average.update(net)  # decay min(0.9, 2 / 11): mostly the new weights
+        self.assertAlmostEqual(float(average.state["weight"][0, 0]), 1.0 - 2.0 / 11.0, places=6)
+        for _ in range(200):
+            average.update(net)
+        self.assertAlmostEqual(float(average.state["weight"][0, 0]), 1.0, places=6)
+        with torch.no_grad():
+            net.weight.fill_(2.0)
+        average.update(net)  # now at the full decay
+        self.assertAlmostEqual(float(average.state["weight"][0, 0]), 1.1, places=5)
+        copy = average.averaged(net)
+        self.assertAlmostEqual(float(copy.weight[0, 0]), 1.1, places=5)
+        self.assertAlmostEqual(float(net.weight[0, 0]), 2.0)  # the network itself untouched
+
+    def test_the_average_is_saved_resumed_and_exported(self):
+        with tempfile.TemporaryDirectory() as d:
+            base = [x for x in tiny_run_args(d) if x != "--no-export"] + ["--ema-decay", "0.99"]
+            run = os.path.join(d, "run")
+            out = os.path.join(d, "export")
+            with redirect_stdout(io.StringIO()), redirect_stderr(io.StringIO()):
+                TR.train(TR.parse_args(base + ["--out", run, "--steps", "3", "--no-export"]))
+                first = torch.load(os.path.join(run, "last.pt"))
+                self.assertEqual(first["ema"]["updates"], 3)
+                rc, net = TR.train(TR.parse_args(base + ["--out", run, "--steps", "5", "--name", "tiny_ema",
+                                                         "--export-dir", out]))
+            self.assertEqual(rc, 0)
+            second = torch.load(os.path.join(run, "last.pt"))
+            self.assertEqual(second["ema"]["updates"], 5)  # carried on, not restarted
+            key = next(k for k, v in second["model"].items() if v.dtype.is_floating_point and v.numel() > 1)
+            self.assertFalse(torch.equal(second["ema"]["state"][key], second["model"][key]))
+            with open(os.path.join(out, "tiny_ema.yaml")) as f:
+                first_comment = next(line for line in f if line.startswith("#"))
+            self.assertIn("run tiny_ema, step 5", first_comment)
+            self.assertIn("moving average", first_comment)
+
+
 class ExportAtTheEndTest(unittest.TestCase):
     def test_the_export_says_run_and_step_and_carries_tracker_constants(self):
         with tempfile.TemporaryDirectory() as d:
