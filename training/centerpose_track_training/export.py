@@ -360,13 +360,29 @@ def export_model(net, out_dir, name, category, input_size, opset=None, check=Tru
     return diffs
 
 
-def load_checkpoint_net(path):
-    """(network in eval mode, the run's arguments, its step or None)."""
+def load_checkpoint_net(path, weights="last"):
+    """(network in eval mode, the run's arguments, its step or None). weights:
+    "last" (the step's own) or "average" (the moving average that a run with
+    train.py --ema-decay keeps beside them)."""
     ckpt = torch.load(path, map_location="cpu")
     args = ckpt["args"]
     net = M.build_network(args["backbone"], pretrained=False)
-    net.load_state_dict(ckpt["model"])
+    if weights == "average":
+        if "ema" not in ckpt:
+            raise SystemExit(f"{path}: no moving average of the weights (train.py --ema-decay) in this checkpoint")
+        net.load_state_dict(ckpt["ema"]["state"])
+    else:
+        net.load_state_dict(ckpt["model"])
     return net.eval(), args, ckpt.get("step")
+
+
+def checkpoint_note(path, weights="last"):
+    """What the description's first line says of the weights beyond run and step:
+    a moving average, or the note a checkpoint carries (average.py's "mean of ...")."""
+    ckpt = torch.load(path, map_location="cpu")
+    if weights == "average":
+        return f"weights: moving average, decay {ckpt['ema']['decay']:g} per step"
+    return ckpt.get("note", "")
 
 
 def main(argv=None):
@@ -387,12 +403,16 @@ def main(argv=None):
     p.add_argument("--tracker", action="append", default=[], metavar="KEY=VALUE",
                    help="a tracker constant tuned for this network, written into the description (repeatable): "
                         + ", ".join(TRACKER_CONSTANTS) + f", or {CONFIDENCE_WEIGHTS}=S,D,F,H,B")
+    p.add_argument("--weights", choices=("last", "average"), default="last",
+                   help="the checkpoint's weights at its step, or the moving average of a run with "
+                        "train.py --ema-decay")
     a = p.parse_args(argv)
     try:
         tracker_constants = parse_tracker_constants(a.tracker)
     except ValueError as e:
         p.error(str(e))
-    net, args, step = load_checkpoint_net(a.checkpoint)
+    net, args, step = load_checkpoint_net(a.checkpoint, a.weights)
+    note = checkpoint_note(a.checkpoint, a.weights)
     name = a.name or args.get("name", "centerpose_track")
     trained_height = args.get("input_height") or args["input_size"]
     input_size = (a.input_width or args["input_size"], a.input_height or trained_height)
@@ -401,7 +421,8 @@ def main(argv=None):
     diffs = export_model(net, a.out_dir, name, args.get("category", "box"), input_size, a.opset,
                          threads=a.threads, front=not a.no_front, corner_labels=args.get("labels", "as-rendered"),
                          tracker_constants=tracker_constants,
-                         provenance=f"run {args.get('name', '?')}" + (f", step {step}" if step is not None else ""))
+                         provenance=f"run {args.get('name', '?')}" + (f", step {step}" if step is not None else "")
+                         + (f" ({note})" if note else ""))
     if max(diffs.values()) > 1e-4:
         raise SystemExit("parity check failed (> 1e-4 of max(1, |value|))")
 
