@@ -9,9 +9,9 @@
 # docs/evaluation.md), the real cube by its 24 labellings anyway. OLD defaults to
 # models/box.onnx. Time is only worth quoting from an idle host (no training
 # beside it): both models run in the same call for that reason. Renders whatever held-out data is missing
-# (data/eval48, data/res/WxH, data/real). Environment: CPT_WS, CPT_COMPARE_OUT
+# (data/eval48, data/res/WxH, data/res48/WxH, data/real). Environment: CPT_WS, CPT_COMPARE_OUT
 # (output/compare), CPT_COMPARE_EVAL48 (data/eval48), CPT_EVAL_THREADS (2), CPT_COMPARE_SIZES ("640x480 1280x720
-# 320x240 1280x960 640x360"; "" skips them).
+# 320x240 1280x960 640x360": 12 scenes each; "" skips them), CPT_COMPARE_SIZES48 ("640x480 1280x720": 48 scenes).
 set -euo pipefail
 REPO=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 WS=${CPT_WS:-$REPO/.ws}
@@ -25,6 +25,7 @@ for m in "$OLD" "$NEW"; do [ -f "$m" ] || { echo "[compare] no model $m" >&2; ex
 OUT=${CPT_COMPARE_OUT:-$REPO/output/compare}
 THREADS=${CPT_EVAL_THREADS:-2}
 read -r -a SIZES <<< "${CPT_COMPARE_SIZES-640x480 1280x720 320x240 1280x960 640x360}"
+read -r -a SIZES48 <<< "${CPT_COMPARE_SIZES48-640x480 1280x720}"
 BIN=$WS/devel/lib/centerpose_track
 for tool in evaluate render_sequences benchmark_pipeline track_video; do
   [ -x "$BIN/$tool" ] || bash "$REPO/scripts/build.sh" evaluate render_sequences benchmark_pipeline track_video
@@ -64,6 +65,21 @@ for size in "${SIZES[@]}"; do
     --fov-deg 50 --blur --noise --width "${size%x*}" --height "${size#*x}" > /dev/null
   for m in "$OLD" "$NEW"; do
     log="$OUT/res_${size}_$(name "$m").txt"
+    "$BIN/evaluate" --sequences "$dir" --model "$m" --threads "$THREADS" --rows frame_by_frame,full --tables 1 \
+      --metric-scale plane --any-labelling --flip-test alternate > "$log" 2>&1
+    table "$log" | sed "s/^/$(name "$m"): /"
+  done
+done
+
+# 12 scenes are too few for gaps of a few hundredths (two sets of 12 disagree by
+# more): 48 scenes of other seeds at the two sizes the image-size lines name.
+for size in "${SIZES48[@]}"; do
+  echo "== image size $size (48 scenes of seeds 940000.., blur, noise)"
+  dir=$REPO/data/res48/$size
+  [ -d "$dir" ] || "$BIN/render_sequences" --output "$dir" --sequences 48 --frames 60 --seed 940000 --objects 2 \
+    --fov-deg 50 --blur --noise --width "${size%x*}" --height "${size#*x}" > /dev/null
+  for m in "$OLD" "$NEW"; do
+    log="$OUT/res48_${size}_$(name "$m").txt"
     "$BIN/evaluate" --sequences "$dir" --model "$m" --threads "$THREADS" --rows frame_by_frame,full --tables 1 \
       --metric-scale plane --any-labelling --flip-test alternate > "$log" 2>&1
     table "$log" | sed "s/^/$(name "$m"): /"
