@@ -58,33 +58,28 @@ for m in "$OLD" "$NEW"; do
   done
 done
 
-for size in "${SIZES[@]}"; do
-  echo "== image size $size (12 scenes of seeds 910000.., blur, noise)"
-  dir=$REPO/data/res/$size
-  [ -d "$dir" ] || "$BIN/render_sequences" --output "$dir" --sequences 12 --frames 60 --seed 910000 --objects 2 \
-    --fov-deg 50 --blur --noise --width "${size%x*}" --height "${size#*x}" > /dev/null
-  for m in "$OLD" "$NEW"; do
-    log="$OUT/res_${size}_$(name "$m").txt"
-    "$BIN/evaluate" --sequences "$dir" --model "$m" --threads "$THREADS" --rows frame_by_frame,full --tables 1 \
-      --metric-scale plane --any-labelling --flip-test alternate > "$log" 2>&1
-    table "$log" | sed "s/^/$(name "$m"): /"
+# Both models on N scenes of seeds SEED.. (blur, noise, 60 frames) rendered at each size
+# under data/DIR/WxH: image_sizes DIR N SEED SIZE...
+image_sizes() {
+  local set=$1 n=$2 seed=$3 size dir m log
+  shift 3
+  for size in "$@"; do
+    echo "== image size $size ($n scenes of seeds $seed.., blur, noise)"
+    dir=$REPO/data/$set/$size
+    [ -d "$dir" ] || "$BIN/render_sequences" --output "$dir" --sequences "$n" --frames 60 --seed "$seed" --objects 2 \
+      --fov-deg 50 --blur --noise --width "${size%x*}" --height "${size#*x}" > /dev/null
+    for m in "$OLD" "$NEW"; do
+      log="$OUT/${set}_${size}_$(name "$m").txt"
+      "$BIN/evaluate" --sequences "$dir" --model "$m" --threads "$THREADS" --rows frame_by_frame,full --tables 1 \
+        --metric-scale plane --any-labelling --flip-test alternate > "$log" 2>&1
+      table "$log" | sed "s/^/$(name "$m"): /"
+    done
   done
-done
-
+}
+image_sizes res 12 910000 "${SIZES[@]}"
 # 12 scenes are too few for gaps of a few hundredths (two sets of 12 disagree by
 # more): 48 scenes of other seeds at the two sizes the image-size lines name.
-for size in "${SIZES48[@]}"; do
-  echo "== image size $size (48 scenes of seeds 940000.., blur, noise)"
-  dir=$REPO/data/res48/$size
-  [ -d "$dir" ] || "$BIN/render_sequences" --output "$dir" --sequences 48 --frames 60 --seed 940000 --objects 2 \
-    --fov-deg 50 --blur --noise --width "${size%x*}" --height "${size#*x}" > /dev/null
-  for m in "$OLD" "$NEW"; do
-    log="$OUT/res48_${size}_$(name "$m").txt"
-    "$BIN/evaluate" --sequences "$dir" --model "$m" --threads "$THREADS" --rows frame_by_frame,full --tables 1 \
-      --metric-scale plane --any-labelling --flip-test alternate > "$log" 2>&1
-    table "$log" | sed "s/^/$(name "$m"): /"
-  done
-done
+image_sizes res48 48 940000 "${SIZES48[@]}"
 
 echo "== real tuning clip (by eye): ViSP's video/cube.mpeg and cube/"
 for m in "$OLD" "$NEW"; do
