@@ -360,10 +360,17 @@ def export_model(net, out_dir, name, category, input_size, opset=None, check=Tru
     return diffs
 
 
-def load_checkpoint_net(path, weights="last"):
-    """(network in eval mode, the run's arguments, its step or None). weights:
-    "last" (the step's own) or "average" (the moving average that a run with
-    train.py --ema-decay keeps beside them)."""
+def moving_average_note(decay):
+    """The description's words for a run's moving average (train.py --ema-decay)."""
+    return f"weights: moving average, decay {decay:g} per step"
+
+
+def load_checkpoint_net_and_note(path, weights="last"):
+    """(network in eval mode, the run's arguments, its step or None, what the
+    description's first line says of the weights beyond run and step). weights:
+    "last" (the step's own, and the note a checkpoint may carry, such as
+    average.py's "the mean of ...") or "average" (the moving average that a run
+    with train.py --ema-decay keeps beside them)."""
     ckpt = torch.load(path, map_location="cpu")
     args = ckpt["args"]
     net = M.build_network(args["backbone"], pretrained=False)
@@ -371,18 +378,16 @@ def load_checkpoint_net(path, weights="last"):
         if "ema" not in ckpt:
             raise SystemExit(f"{path}: no moving average of the weights (train.py --ema-decay) in this checkpoint")
         net.load_state_dict(ckpt["ema"]["state"])
+        note = moving_average_note(ckpt["ema"]["decay"])
     else:
         net.load_state_dict(ckpt["model"])
-    return net.eval(), args, ckpt.get("step")
+        note = ckpt.get("note", "")
+    return net.eval(), args, ckpt.get("step"), note
 
 
-def checkpoint_note(path, weights="last"):
-    """What the description's first line says of the weights beyond run and step:
-    a moving average, or the note a checkpoint carries (average.py's "mean of ...")."""
-    ckpt = torch.load(path, map_location="cpu")
-    if weights == "average":
-        return f"weights: moving average, decay {ckpt['ema']['decay']:g} per step"
-    return ckpt.get("note", "")
+def load_checkpoint_net(path, weights="last"):
+    """(network in eval mode, the run's arguments, its step or None)."""
+    return load_checkpoint_net_and_note(path, weights)[:3]
 
 
 def main(argv=None):
@@ -411,8 +416,7 @@ def main(argv=None):
         tracker_constants = parse_tracker_constants(a.tracker)
     except ValueError as e:
         p.error(str(e))
-    net, args, step = load_checkpoint_net(a.checkpoint, a.weights)
-    note = checkpoint_note(a.checkpoint, a.weights)
+    net, args, step, note = load_checkpoint_net_and_note(a.checkpoint, a.weights)
     name = a.name or args.get("name", "centerpose_track")
     trained_height = args.get("input_height") or args["input_size"]
     input_size = (a.input_width or args["input_size"], a.input_height or trained_height)

@@ -463,7 +463,7 @@ def train(a):
         exported = average.averaged(net) if average is not None else net
         provenance = f"run {a.name}, step {step}"
         if average is not None:
-            provenance += f" (weights: moving average, decay {a.ema_decay:g} per step)"
+            provenance += f" ({E.moving_average_note(a.ema_decay)})"
         diffs = E.export_model(exported.eval(), a.export_dir, a.name, a.category, input_px, threads=a.threads,
                                corner_labels=a.labels, tracker_constants=a.tracker_constants,
                                provenance=provenance)
