@@ -142,3 +142,4 @@ core:
   # Prior heatmaps (SPEC 5)
   prior_min_score: 0.1         # tracks drawn into the prior at or above this score
   prior_min_overlap: 0.7       # CornerNet radius overlap of the blobs
+  prior_at_filtered_corners: true  # corner blobs at the Kalman-filtered corners; false: reprojected from the pose (SPEC 5), which feeds drifted dimensions back

@@ -65,6 +65,7 @@ void readCoreParams(const ros::NodeHandle& core, CoreParams* p) {
   read(core, "pnp_refine_dimensions", &p->pnp_refine_dimensions);
   read(core, "prior_min_score", &p->prior_min_score);
   read(core, "prior_min_overlap", &p->prior_min_overlap);
+  read(core, "prior_at_filtered_corners", &p->prior_at_filtered_corners);
 }
 
 bool fail(std::string* error, const std::string& message) {

@@ -61,6 +61,8 @@ void usage() {
          "                        corners and detections turned (default: on for canonical corner labels)\n"
          "  --half-turn-track-after N  turn the track instead after N such detections in a row (default 3; 0: never)\n"
          "  --refine-dims 0|1     width and depth refined with the pose (default 0)\n"
+         "  --prior-corners NAME  the prior's corner blobs at the filtered corners (filtered, the default)\n"
+         "                        or reprojected from the pose (reprojected, SPEC 5)\n"
          "  --output-min-confidence K  the output gate: tracks out above this mean corner confidence\n"
          "                        (default: the model description's, else 0.25)\n"
          "  --output-min-score S  ... or, up to confirm_hits or while out the frame before, matched to a\n"
@@ -103,6 +105,13 @@ MetricScale parseMetricScale(const std::string& name) {
   if (name == "height") return MetricScale::kTruthHeight;
   if (name == "plane") return MetricScale::kGroundPlane;
   throw std::runtime_error("--metric-scale: height or plane, not " + name);
+}
+
+// true: the prior's corner blobs at the filtered corners (the default).
+bool parsePriorCorners(const std::string& name) {
+  if (name == "filtered") return true;
+  if (name == "reprojected") return false;
+  throw std::runtime_error("--prior-corners: filtered or reprojected, not " + name);
 }
 
 // "A,B,C,D" with (A, B, C) normalised (D scaled with it).
@@ -189,6 +198,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
       r.core.from_model.half_turn_track_after = false;
     }
     else if (a == "--refine-dims") r.core.pnp_refine_dimensions = std::stoi(value()) != 0;
+    else if (a == "--prior-corners") r.core.prior_at_filtered_corners = parsePriorCorners(value());
     else if (a == "--output-min-confidence") {
       r.core.output_min_mean_confidence = std::stod(value());
       r.core.from_model.output_min_mean_confidence = false;

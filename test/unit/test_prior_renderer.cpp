@@ -105,16 +105,26 @@ TEST(PriorRendererTest, DrawsOnlyTracksAboveTheMinimumScore) {
   EXPECT_EQ(*std::max_element(prior.pre_hm_hp.data.begin(), prior.pre_hm_hp.data.end()), 0.0f);
 }
 
-TEST(PriorRendererTest, UsesReprojectedCornersWhenThePoseIsValid) {
+// By default the corner blobs sit at the filtered corners even with a valid
+// pose (the reprojection would feed the filtered dimensions back); SPEC 5's
+// reprojected corners with prior_at_filtered_corners off.
+TEST(PriorRendererTest, CornersAtTheFilteredCornersOrReprojectedFromThePose) {
   const Letterbox L(640, 480, 512);
   Track t = makeTrack(0.9, Eigen::Vector4d(100, 100, 300, 300));
   t.pose.valid = true;
   for (int i = 1; i <= 8; ++i) t.reprojected_px[i] = t.corner_px[i - 1] + Eigen::Vector2d(20, -15);
-  const PriorHeatmaps prior = PriorRenderer(CoreParams()).render({t}, L);
+  CoreParams reprojected_params;
+  reprojected_params.prior_at_filtered_corners = false;
+  const PriorHeatmaps filtered = PriorRenderer(CoreParams()).render({t}, L);
+  const PriorHeatmaps reprojected = PriorRenderer(reprojected_params).render({t}, L);
   for (int j = 0; j < kNumCorners; ++j) {
-    EXPECT_FLOAT_EQ(at(prior.pre_hm_hp, j, L.imageToInput(t.reprojected_px[j + 1])), float(t.corner_confidence[j]));
-    EXPECT_LT(at(prior.pre_hm_hp, j, L.imageToInput(t.corner_px[j])), float(t.corner_confidence[j]));
+    const float k = float(t.corner_confidence[j]);
+    EXPECT_FLOAT_EQ(at(filtered.pre_hm_hp, j, L.imageToInput(t.corner_px[j])), k);
+    EXPECT_LT(at(filtered.pre_hm_hp, j, L.imageToInput(t.reprojected_px[j + 1])), k);
+    EXPECT_FLOAT_EQ(at(reprojected.pre_hm_hp, j, L.imageToInput(t.reprojected_px[j + 1])), k);
+    EXPECT_LT(at(reprojected.pre_hm_hp, j, L.imageToInput(t.corner_px[j])), k);
   }
+  EXPECT_EQ(filtered.pre_hm.data, reprojected.pre_hm.data);  // the centre blob does not change
 }
 
 TEST(PriorRendererTest, OverlappingTracksCombineByMaxAndBuffersAreReused) {

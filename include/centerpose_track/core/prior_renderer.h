@@ -25,8 +25,9 @@ class PriorRenderer {
   //  - radius r = heatmapRadius(box height, box width, prior_min_overlap) of the
   //    track's box_px mapped into input pixels; sigma = (2 r + 1) / 6;
   //  - centre blob at floor(input position of the box_px centre), peak = score;
-  //  - corner blob j at floor(input position of reprojected_px[j + 1]) (or
-  //    corner_px[j] when the pose is not valid), peak = corner_confidence[j].
+  //  - corner blob j at floor(input position of corner_px[j]) (the filtered
+  //    corner; with prior_at_filtered_corners off, of reprojected_px[j + 1]
+  //    unless the pose is not valid), peak = corner_confidence[j].
   // Peaks are clamped to [0, 1]; non-finite positions or peaks draw nothing.
   PriorHeatmaps render(const std::vector<Track>& tracks, const Letterbox& letterbox) const;
   // The same into existing buffers (reallocated only when the size changes).
