@@ -131,9 +131,9 @@ struct CoreParams {
   // Corner blobs at the Kalman-filtered corners, not at the corners reprojected
   // from the pose (SPEC 5). The reprojection carries the filtered dimensions
   // into the next frame's input: once they drift, the network follows its own
-  // wrong cuboid (a feedback loop). Tuning scenes, shipped model, full AP@0.5:
-  // 640 x 480 blur + noise (48 scenes) 0.688 -> 0.702, 1280 x 720 (12) 0.686 ->
-  // 0.698, 640 x 480 (12) 0.675 -> 0.673, 320 x 240 (48) 0.645 -> 0.645.
+  // wrong cuboid (a feedback loop). Tuning scenes, box_movenet_dr7, full AP@0.5:
+  // 640 x 480 blur + noise (48 scenes) 0.688 -> 0.702, 1280 x 720 (16) 0.686 ->
+  // 0.698, 640 x 480 (16) 0.675 -> 0.673, 320 x 240 (48) 0.645 -> 0.645.
   bool prior_at_filtered_corners = true;
 };
 
