@@ -76,9 +76,10 @@ def recover_state_dict(net, initializers):
 
 
 def description_facts(yaml_path):
-    """(input width, input height, corner labels, category, run name, step) of a
-    description; the run and step from the exporter's first comment line (else
-    the model's name and 0)."""
+    """(input width, input height, corner labels, category, run name, step, note)
+    of a description; the run, the step and the note on the weights (the
+    parentheses after the step, "" if none) from the exporter's first comment
+    line (else the model's name, 0 and "")."""
     fs = cv2.FileStorage(yaml_path, cv2.FILE_STORAGE_READ)
     if not fs.isOpened():
         raise ValueError(f"{yaml_path}: cannot read the description")
@@ -93,19 +94,27 @@ def description_facts(yaml_path):
     # The exporter's first line: "... export (backbone B): run NAME, step N."
     run = re.search(r": run ([^,\s]+)", head)
     step = re.search(r"\bstep (\d+)", head)
-    return width, height, labels, category, run.group(1) if run else name, int(step.group(1)) if step else 0
+    # "... step N (weights: ...)." : kept, so that exporting the recovered
+    # checkpoint writes the same description again.
+    first_comment = next((line for line in head.splitlines() if line.startswith("#")), "")
+    note = re.search(r"\bstep \d+ \((.*)\)\.?\s*$", first_comment)
+    return (width, height, labels, category, run.group(1) if run else name, int(step.group(1)) if step else 0,
+            note.group(1) if note else "")
 
 
 def recover_checkpoint(onnx_path, yaml_path, backbone, threads=2):
     """(checkpoint dict, the parity dict of the recovered network against onnx_path)."""
-    width, height, labels, category, name, step = description_facts(yaml_path)
+    width, height, labels, category, name, step, note = description_facts(yaml_path)
     net = M.build_network(backbone, pretrained=False)
     net.load_state_dict(recover_state_dict(net, onnx_initializers(onnx_path)))
     net.eval()
     diffs = E.parity_check(net, onnx_path, (width, height), threads=threads)
     args = dict(backbone=backbone, name=name, input_size=width, input_height=height, labels=labels,
                 category=category, recovered_from=os.path.basename(onnx_path))
-    return dict(model=net.state_dict(), step=step, args=args, history=[]), diffs
+    ckpt = dict(model=net.state_dict(), step=step, args=args, history=[])
+    if note:
+        ckpt["note"] = note
+    return ckpt, diffs
 
 
 def main(argv=None):

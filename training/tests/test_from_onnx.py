@@ -44,6 +44,25 @@ class RecoverTest(unittest.TestCase):
         self.assertEqual(ckpt["args"]["labels"], "canonical")
         self.assertNotIn("optimizer", ckpt)
 
+    def test_the_note_on_the_weights_comes_back_and_exports_the_same_description(self):
+        net = randomised(M.build_network("movenet", pretrained=False), seed=1)
+        provenance = "run r9, step 76000 (weights: moving average, decay 0.999 per step)"
+        with tempfile.TemporaryDirectory() as d:
+            E.export_model(net, d, "m", "box", (96, 64), check=False, front=False, provenance=provenance)
+            ckpt, _ = F.recover_checkpoint(os.path.join(d, "m.onnx"), os.path.join(d, "m.yaml"), "movenet")
+            self.assertEqual(ckpt["note"], "weights: moving average, decay 0.999 per step")
+            self.assertEqual(ckpt["step"], 76000)
+            path = os.path.join(d, "r.pt")
+            torch.save(ckpt, path)
+            E.main(["--checkpoint", path, "--out-dir", os.path.join(d, "again"), "--name", "m", "--no-front"])
+            with open(os.path.join(d, "m.yaml")) as f, open(os.path.join(d, "again", "m.yaml")) as g:
+                self.assertEqual(f.read(), g.read())
+        # Without parentheses after the step there is no note.
+        with tempfile.TemporaryDirectory() as d:
+            E.export_model(net, d, "m", "box", (96, 64), check=False, front=False, provenance="run r7, step 12")
+            ckpt, _ = F.recover_checkpoint(os.path.join(d, "m.onnx"), os.path.join(d, "m.yaml"), "movenet")
+            self.assertNotIn("note", ckpt)
+
     def test_a_batch_norm_backbone_is_refused_naming_what_is_missing(self):
         net = M.build_network("tiny").eval()
         with tempfile.TemporaryDirectory() as d:
