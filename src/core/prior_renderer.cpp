@@ -55,8 +55,8 @@ void PriorRenderer::render(const std::vector<Track>& tracks, const Letterbox& L,
 
     int x, y;
     if (toPixel(0.5 * (bmin + bmax), &x, &y)) drawGaussian(out->pre_hm.channel(0), W, H, x, y, r, clampPeak(t.score));
+    const bool reprojected = t.pose.valid && !params_.prior_at_filtered_corners;
     for (int j = 0; j < kNumCorners; ++j) {
-      const bool reprojected = t.pose.valid && !params_.prior_at_filtered_corners;
       const Eigen::Vector2d& corner_px = reprojected ? t.reprojected_px[j + 1] : t.corner_px[j];
       if (toPixel(L.imageToInput(corner_px), &x, &y))
         drawGaussian(out->pre_hm_hp.channel(j), W, H, x, y, r, clampPeak(t.corner_confidence[j]));

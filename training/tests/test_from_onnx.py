@@ -1,6 +1,6 @@
 """from_onnx.py: the weights of an exported `movenet` network come back out of
-its ONNX graph exactly (heads un-fused), the run and step out of its
-description; a batch-norm backbone is refused (train.py resuming from such a
+its ONNX graph exactly (heads un-fused), the run, the step and the note on
+the weights out of its description; a batch-norm backbone is refused (train.py resuming from such a
 weights-only checkpoint: test_train)."""
 import os
 import sys
