@@ -2,6 +2,7 @@
 // checks that the tracker answers each with an array stamped like the image.
 #include <gtest/gtest.h>
 
+#include <image_transport/camera_common.h>
 #include <image_transport/image_transport.h>
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
@@ -33,18 +34,24 @@ TEST(SmokeTest, OutputCarriesImageStampAndFrame) {
   std::vector<centerpose_track::TrackedCuboidArray> received;
   ros::Subscriber sub = nh.subscribe<centerpose_track::TrackedCuboidArray>(
       output_topic, 10, [&](const centerpose_track::TrackedCuboidArray::ConstPtr& m) { received.push_back(*m); });
+  // Image and CameraInfo on their own publishers, so that the test waits for
+  // both links: a CameraPublisher counts the larger of the two, and a first
+  // CameraInfo sent before its link was up left that frame unpaired (4 of 5).
   image_transport::ImageTransport it(nh);
-  image_transport::CameraPublisher pub = it.advertiseCamera(image_topic, 1);
+  image_transport::Publisher image_pub = it.advertise(image_topic, 1);
+  ros::Publisher info_pub = nh.advertise<sensor_msgs::CameraInfo>(image_transport::getCameraInfoTopic(image_topic), 1);
 
-  centerpose_track_test::waitUntilConnected(sub, pub);
+  centerpose_track_test::waitUntilConnected(sub, image_pub, info_pub);
   ASSERT_GT(sub.getNumPublishers(), 0u) << "tracker does not publish " << output_topic;
-  ASSERT_GT(pub.getNumSubscribers(), 0u) << "tracker does not subscribe " << image_topic;
+  ASSERT_GT(image_pub.getNumSubscribers(), 0u) << "tracker does not subscribe " << image_topic;
+  ASSERT_GT(info_pub.getNumSubscribers(), 0u) << "tracker does not subscribe its camera_info";
 
   std::vector<ros::Time> sent;
   for (int i = 0; i < 5; ++i) {
     const ros::Time stamp(1700000000 + i, 250000000);
     const sensor_msgs::Image image = makeImage(stamp);
-    pub.publish(image, makeInfo(image));
+    info_pub.publish(makeInfo(image));
+    image_pub.publish(image);
     sent.push_back(stamp);
     // One frame at a time: the tracker keeps only the newest frame (queue 1).
     const ros::WallTime wait_until = ros::WallTime::now() + ros::WallDuration(10.0);
