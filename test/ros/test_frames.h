@@ -4,7 +4,6 @@
 
 #include <string>
 
-#include <image_transport/camera_publisher.h>
 #include <image_transport/publisher.h>
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
@@ -40,18 +39,8 @@ inline sensor_msgs::CameraInfo makeTestInfo(const sensor_msgs::Image& image, dou
 }
 
 // Spins until the tracker is connected both ways (it subscribes lazily: only
-// once someone listens to an output) or timeout_s has passed.
-inline void waitUntilConnected(const ros::Subscriber& output, const image_transport::CameraPublisher& camera,
-                               double timeout_s = 30.0) {
-  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
-  while ((output.getNumPublishers() == 0 || camera.getNumSubscribers() == 0) && ros::WallTime::now() < deadline) {
-    ros::spinOnce();
-    ros::WallDuration(0.05).sleep();
-  }
-}
-
-// The same for a test that publishes each frame once and waits for its answer:
-// image and camera_info on their own publishers, so that it can wait until the
+// once someone listens to an output) or timeout_s has passed. Image and
+// camera_info on their own publishers, so that a test can wait until the
 // tracker is connected to both (a CameraPublisher counts the larger of the two,
 // and a frame whose CameraInfo went out before that link is never paired).
 inline void waitUntilConnected(const ros::Subscriber& output, const image_transport::Publisher& image,
