@@ -6,6 +6,7 @@
 #include <mutex>
 
 #include <diagnostic_msgs/DiagnosticArray.h>
+#include <image_transport/camera_common.h>
 #include <image_transport/image_transport.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Log.h>
@@ -94,16 +95,28 @@ TEST(SurfaceTest, PublishesEveryOutputStampedLikeTheImage) {
   auto sub_log = nh.subscribe<rosgraph_msgs::Log>("/rosout", 50, [&](const rosgraph_msgs::Log::ConstPtr& l) {
     if (l->msg.find("time jumped back") != std::string::npos) infos.push_back(l->msg);
   });
+  // Image and CameraInfo on their own publishers, waited for link by link
+  // (test_frames.h): a CameraPublisher counts only the larger of the two.
   image_transport::ImageTransport it(nh);
-  image_transport::CameraPublisher pub = it.advertiseCamera(kImageTopic, 1);
-  ASSERT_TRUE(spinUntil([&] { return pub.getNumSubscribers() > 0 && sub_d.getNumPublishers() > 0; }, 20.0));
-  ros::WallDuration(1.0).sleep();  // every subscription connected
+  image_transport::Publisher image_pub = it.advertise(kImageTopic, 1);
+  ros::Publisher info_pub = nh.advertise<sensor_msgs::CameraInfo>(image_transport::getCameraInfoTopic(kImageTopic), 1);
+  centerpose_track_test::waitUntilConnected(sub_d, image_pub, info_pub);
+  ASSERT_GT(image_pub.getNumSubscribers(), 0u);
+  ASSERT_GT(info_pub.getNumSubscribers(), 0u);
+  const auto publish = [&](const sensor_msgs::Image& image) {
+    info_pub.publish(makeInfo(image));
+    image_pub.publish(image);
+  };
+  // The other outputs' links (their publishers exist from the start).
+  ASSERT_TRUE(spinUntil([&] {
+    return sub_c.getNumPublishers() > 0 && sub_w.getNumPublishers() > 0 && sub_m.getNumPublishers() > 0;
+  }, 20.0));
 
   std::vector<ros::Time> sent;
   for (int i = 0; i < 4; ++i) {
     const ros::Time stamp = ros::Time::now() + ros::Duration(0.01 * i);  // tf is static: any stamp works
     const sensor_msgs::Image image = makeImage(stamp);
-    pub.publish(image, makeInfo(image));
+    publish(image);
     sent.push_back(stamp);
     spinUntil([&] { return cuboids.size() == sent.size() && world.size() == sent.size(); }, 5.0);
   }
@@ -116,7 +129,7 @@ TEST(SurfaceTest, PublishesEveryOutputStampedLikeTheImage) {
 
   // Time jumps back: one info message, and the output goes on.
   const sensor_msgs::Image old = makeImage(sent.front() - ros::Duration(10.0));
-  pub.publish(old, makeInfo(old));
+  publish(old);
   EXPECT_TRUE(spinUntil([&] { return cuboids.size() == sent.size() + 1; }, 5.0));
   EXPECT_TRUE(spinUntil([&] { return infos.size() == 1; }, 3.0));
   EXPECT_EQ(infos.size(), 1u);
