@@ -5,6 +5,8 @@
 #
 #   scripts/compare_models.sh [OLD.onnx] NEW.onnx
 #
+# The renders' rows: frame by frame, w/ filtering (the tracker with zero priors:
+# what a model's prior heatmaps are worth) and the full tracker.
 # Renders are scored with evaluate --any-labelling (a box's labels are a convention;
 # docs/evaluation.md), the real cube by its 24 labellings anyway. OLD defaults to
 # models/box.onnx. Time is only worth quoting from an idle host (no training
@@ -18,7 +20,7 @@ WS=${CPT_WS:-$REPO/.ws}
 export CPT_WS=$WS
 export PATH=/usr/bin:/bin:$PATH PYENV_VERSION=system
 if [ $# -eq 1 ]; then set -- "$REPO/models/box.onnx" "$1"; fi
-[ $# -eq 2 ] || { sed -n 2,14p "$0" >&2; exit 2; }
+[ $# -eq 2 ] || { sed -n 2,16p "$0" >&2; exit 2; }
 OLD=$1
 NEW=$2
 for m in "$OLD" "$NEW"; do [ -f "$m" ] || { echo "[compare] no model $m" >&2; exit 1; }; done
@@ -44,12 +46,12 @@ done | tee "$OUT/time.txt"
 echo "== real annotated sequences"
 CPT_ABLATION_OUT="$OUT/real" bash "$REPO/scripts/real_ablation.sh" "$(name "$OLD")=$OLD" "$(name "$NEW")=$NEW"
 
-echo "== 48 held-out renders (frame by frame: flip off; full: alternate)"
+echo "== 48 held-out renders (frame by frame: flip off; w/ filtering and full: alternate)"
 E48=${CPT_COMPARE_EVAL48:-$REPO/data/eval48}
 [ -d "$E48" ] || "$BIN/render_sequences" --output "$E48" --sequences 48 --frames 100 --width 320 --height 240 \
   --seed 900000 --objects 2 > /dev/null
 for m in "$OLD" "$NEW"; do
-  for row in "frame_by_frame off" "full alternate"; do
+  for row in "frame_by_frame off" "filtering alternate" "full alternate"; do
     read -r r flip <<< "$row"
     log="$OUT/eval48_$(name "$m")_$r.txt"
     "$BIN/evaluate" --sequences "$E48" --model "$m" --threads "$THREADS" --rows "$r" --tables 1 \
@@ -70,7 +72,7 @@ image_sizes() {
       --fov-deg 50 --blur --noise --width "${size%x*}" --height "${size#*x}" > /dev/null
     for m in "$OLD" "$NEW"; do
       log="$OUT/${set}_${size}_$(name "$m").txt"
-      "$BIN/evaluate" --sequences "$dir" --model "$m" --threads "$THREADS" --rows frame_by_frame,full --tables 1 \
+      "$BIN/evaluate" --sequences "$dir" --model "$m" --threads "$THREADS" --rows frame_by_frame,filtering,full --tables 1 \
         --metric-scale plane --any-labelling --flip-test alternate > "$log" 2>&1
       table "$log" | sed "s/^/$(name "$m"): /"
     done
