@@ -101,6 +101,7 @@ TEST(SurfaceTest, PublishesEveryOutputStampedLikeTheImage) {
   image_transport::Publisher image_pub = it.advertise(kImageTopic, 1);
   ros::Publisher info_pub = nh.advertise<sensor_msgs::CameraInfo>(image_transport::getCameraInfoTopic(kImageTopic), 1);
   centerpose_track_test::waitUntilConnected(sub_d, image_pub, info_pub);
+  ASSERT_GT(sub_d.getNumPublishers(), 0u);
   ASSERT_GT(image_pub.getNumSubscribers(), 0u);
   ASSERT_GT(info_pub.getNumSubscribers(), 0u);
   const auto publish = [&](const sensor_msgs::Image& image) {
