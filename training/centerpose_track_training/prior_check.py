@@ -1,0 +1,158 @@
+"""Does a network read its prior heatmaps, or copy them? Runs it on unaugmented
+samples of a sequence folder three ways: with zero priors, with priors drawn
+at the truth (each object's centre and 8 corners, from the sample's own
+targets), and with the same priors shifted sideways by --shift input px. At
+each object's centre cell it reports the corner error (decoded as the
+centre-score peak near that cell plus its corner offsets, input px), the
+centre score and the mean corner log-variance with and without the prior,
+and how far the decoded corners move with the shifted prior, as a fraction
+of the shift: 0 reads the corners from the image, 1 copies the prior. A
+network that copies its prior keeps its tracks' errors (training/README,
+the prior options); one that reads it well gains from a right prior.
+
+    PYTHONPATH=training /usr/bin/python3 -m centerpose_track_training.prior_check \\
+        --model models/box.onnx --data data/tune_res48/640x480 --samples 80
+
+--model is an exported ONNX (run with OpenCV DNN, as the node runs it; the
+input size comes from its description beside it) or a training checkpoint.
+"""
+import argparse
+import os
+
+import numpy as np
+
+from .data import LABELS, SequenceDataset
+from .prior_noise import render_prior
+from .targets import heatmap_radius
+
+STRIDE = 4  # input px per head cell
+CENTRE_PEAK, CORNER_PEAK = 0.9, 0.8  # a confident track's peaks (score, corner confidence k)
+PEAK_SEARCH_CELLS = 3  # the centre peak is looked for this far from the object's centre cell
+HEADS = ("hm", "hps", "hps_uncertainty")
+
+
+def objects_from_targets(sample):
+    """Per object: (centre cell (x, y), centre in input px, 8 x 2 corners in input px),
+    from the sample's hps / reg targets at their mask cells."""
+    out = []
+    for y, x in zip(*np.nonzero(np.asarray(sample["hps_mask"])[0] > 0)):
+        cell = np.array([x, y], np.float64)
+        corners = (cell + np.asarray(sample["hps"])[:, y, x].reshape(8, 2)) * STRIDE
+        centre = (cell + np.asarray(sample["reg"])[:, y, x]) * STRIDE
+        out.append(((int(x), int(y)), centre, corners))
+    return out
+
+
+def truth_prior(objects, input_wh, shift_px=(0.0, 0.0)):
+    """pre_hm, pre_hm_hp with every object at its truth, moved by shift_px."""
+    shift = np.asarray(shift_px, np.float64)
+    points = []
+    for _, centre, corners in objects:
+        lo, hi = corners.min(axis=0), corners.max(axis=0)
+        r = heatmap_radius(hi[1] - lo[1], hi[0] - lo[0])
+        points.append(dict(kind="centre", channel=0, xy=centre + shift, radius=r, peak=CENTRE_PEAK))
+        points += [dict(kind="corner", channel=j, xy=corners[j] + shift, radius=r, peak=CORNER_PEAK)
+                   for j in range(8)]
+    return render_prior(points, input_wh)
+
+
+def decode_at(heads, cell):
+    """(corners 8 x 2 input px, centre score, mean corner log-variance) at the
+    centre-score peak within PEAK_SEARCH_CELLS of cell."""
+    hm = np.asarray(heads["hm"])[0]
+    x, y = cell
+    y0, x0 = max(0, y - PEAK_SEARCH_CELLS), max(0, x - PEAK_SEARCH_CELLS)
+    window = hm[y0:y + PEAK_SEARCH_CELLS + 1, x0:x + PEAK_SEARCH_CELLS + 1]
+    py, px = np.unravel_index(int(np.argmax(window)), window.shape)
+    py, px = py + y0, px + x0
+    corners = (np.array([px, py], np.float64) + np.asarray(heads["hps"])[:, py, px].reshape(8, 2)) * STRIDE
+    log_var = float(np.mean(np.asarray(heads["hps_uncertainty"])[:, py, px])) if "hps_uncertainty" in heads else np.nan
+    return corners, float(hm[py, px]), log_var
+
+
+def check(forward, dataset, samples, shift_px=8.0, seed=3):
+    """forward(image, pre_img, pre_hm, pre_hm_hp) -> {head: C x H x W}; returns
+    the means over objects (see the module doc) and the number of objects."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for i in rng.choice(len(dataset.index), min(samples, len(dataset.index)), replace=False):
+        s = dataset.sample(int(i), np.random.default_rng(int(i)))
+        objects = objects_from_targets(s)
+        if not objects:
+            continue
+        h, w = np.asarray(s["image"]).shape[1:]
+        zero = (np.zeros((1, h, w), np.float32), np.zeros((8, h, w), np.float32))
+        runs = {name: forward(s["image"], s["pre_img"], *prior) for name, prior in
+                (("zero", zero), ("truth", truth_prior(objects, (w, h))),
+                 ("shifted", truth_prior(objects, (w, h), (shift_px, 0.0))))}
+        for cell, _, corners in objects:
+            d = {name: decode_at(heads, cell) for name, heads in runs.items()}
+            rows.append(dict(
+                error_zero=np.abs(d["zero"][0] - corners).mean(), error_truth=np.abs(d["truth"][0] - corners).mean(),
+                score_zero=d["zero"][1], score_truth=d["truth"][1],
+                log_var_zero=d["zero"][2], log_var_truth=d["truth"][2],
+                follow=(d["shifted"][0] - d["truth"][0])[:, 0].mean() / shift_px))
+    if not rows:
+        return {"objects": 0}
+    result = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
+    result["follow_median"] = float(np.median([r["follow"] for r in rows]))
+    result["objects"] = len(rows)
+    return result
+
+
+def onnx_forward(path):
+    """The exported model through OpenCV DNN, and its input size (w, h) from its description."""
+    import cv2
+    net = cv2.dnn.readNetFromONNX(path)
+    fs = cv2.FileStorage(os.path.splitext(path)[0] + ".yaml", cv2.FILE_STORAGE_READ)
+    size = (int(fs.getNode("input_width").real()), int(fs.getNode("input_height").real()))
+
+    def forward(image, pre_img, pre_hm, pre_hm_hp):
+        for name, blob in (("image", image), ("pre_img", pre_img), ("pre_hm", pre_hm), ("pre_hm_hp", pre_hm_hp)):
+            net.setInput(np.ascontiguousarray(np.asarray(blob, np.float32)[None]), name)
+        return dict(zip(HEADS, (o[0] for o in net.forward(list(HEADS)))))
+    return forward, size
+
+
+def checkpoint_forward(path):
+    import torch
+    from . import model as M
+    ckpt = torch.load(path, map_location="cpu")
+    args = ckpt.get("args", {})
+    net = M.build_network(args.get("backbone", "small"), pretrained=False)
+    net.load_state_dict(ckpt["model"])
+    net.eval()
+    size = (args.get("input_size", 256), args.get("input_height") or args.get("input_size", 256))
+
+    def forward(image, pre_img, pre_hm, pre_hm_hp):
+        with torch.no_grad():
+            out = net(*(torch.as_tensor(np.asarray(b, np.float32))[None] for b in (image, pre_img, pre_hm, pre_hm_hp)))
+        heads = {k: out[k][0].numpy() for k in HEADS if k in out}
+        heads["hm"] = 1.0 / (1.0 + np.exp(-heads["hm"]))  # the graph's raw logits; the export applies the sigmoid
+        return heads
+    return forward, size
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--model", required=True, help="exported .onnx (beside its .yaml) or a training checkpoint .pt")
+    p.add_argument("--data", required=True, help="sequence folder(s) root")
+    p.add_argument("--samples", type=int, default=80)
+    p.add_argument("--shift", type=float, default=8.0, help="sideways shift of the prior, input px")
+    p.add_argument("--labels", choices=LABELS, default="canonical")
+    a = p.parse_args(argv)
+    forward, size = (onnx_forward if a.model.endswith(".onnx") else checkpoint_forward)(a.model)
+    dataset = SequenceDataset([a.data], size, augment=False, max_frame_gap=1, empty_prior_prob=0.0, labels=a.labels)
+    r = check(forward, dataset, a.samples, a.shift)
+    if not r["objects"]:
+        raise SystemExit(f"{a.data}: no object in {a.samples} samples")
+    print(f"{a.model} on {a.data}, {r['objects']} objects (zero priors / priors at the truth):")
+    print(f"  corner error {r['error_zero']:.2f} / {r['error_truth']:.2f} input px")
+    print(f"  centre score {r['score_zero']:.3f} / {r['score_truth']:.3f}")
+    print(f"  corner log-variance {r['log_var_zero']:.3f} / {r['log_var_truth']:.3f}")
+    print(f"  a prior shifted {a.shift:g} input px moves the corners by {r['follow']:.3f} of it "
+          f"(median {r['follow_median']:.3f}; 0: read from the image, 1: copied)")
+
+
+if __name__ == "__main__":
+    main()
