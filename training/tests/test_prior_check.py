@@ -71,6 +71,22 @@ class PriorCheckTest(unittest.TestCase):
         # A copying network with a right prior is still right.
         self.assertLess(P.check(copying_net(self.ds, 1.0), self.ds, samples=6)["error_truth"], 1.0)
 
+    def test_a_training_checkpoint_runs_through_the_check(self):
+        import torch
+        from centerpose_track_training import model as M
+        torch.manual_seed(0)
+        torch.set_num_threads(1)
+        net = M.build_network("tiny", pretrained=False)
+        path = os.path.join(self.tmp.name, "tiny.pt")
+        torch.save({"model": net.state_dict(), "args": {"backbone": "tiny", "input_size": 128}}, path)
+        forward, size = P.checkpoint_forward(path)
+        self.assertEqual(size, (128, 128))
+        r = P.check(forward, self.ds, samples=2)
+        self.assertGreater(r["objects"], 0)
+        for key in ("error_zero", "error_truth", "follow"):
+            self.assertTrue(np.isfinite(r[key]), key)
+        self.assertTrue(0.0 < r["score_zero"] < 1.0)  # the logits went through the sigmoid
+
 
 if __name__ == "__main__":
     unittest.main()
