@@ -105,7 +105,9 @@ def onnx_forward(path):
     import cv2
     net = cv2.dnn.readNetFromONNX(path)
     fs = cv2.FileStorage(os.path.splitext(path)[0] + ".yaml", cv2.FILE_STORAGE_READ)
-    size = (int(fs.getNode("input_width").real()), int(fs.getNode("input_height").real()))
+    square = fs.getNode("input_size")  # a description gives one square side or both sides
+    size = ((int(square.real()),) * 2 if not square.empty()
+            else (int(fs.getNode("input_width").real()), int(fs.getNode("input_height").real())))
 
     def forward(image, pre_img, pre_hm, pre_hm_hp):
         for name, blob in (("image", image), ("pre_img", pre_img), ("pre_hm", pre_hm), ("pre_hm_hp", pre_hm_hp)):

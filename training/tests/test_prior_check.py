@@ -87,6 +87,15 @@ class PriorCheckTest(unittest.TestCase):
             self.assertTrue(np.isfinite(r[key]), key)
         self.assertTrue(0.0 < r["score_zero"] < 1.0)  # the logits went through the sigmoid
 
+    def test_an_exported_model_runs_through_the_check_with_its_description_size(self):
+        model = os.path.join(os.path.dirname(__file__), "..", "..", "test", "data", "tiny_cpt.onnx")
+        forward, size = P.onnx_forward(model)
+        self.assertEqual(size, (64, 64))  # its description's input_size
+        ds = D.SequenceDataset(self.tmp.name, size, augment=False, max_frame_gap=1, empty_prior_prob=0.0)
+        r = P.check(forward, ds, samples=2)
+        self.assertGreater(r["objects"], 0)
+        self.assertTrue(np.isfinite(r["error_zero"]) and np.isfinite(r["follow"]))
+
 
 if __name__ == "__main__":
     unittest.main()
