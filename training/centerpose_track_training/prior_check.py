@@ -117,14 +117,11 @@ def onnx_forward(path):
 
 
 def checkpoint_forward(path):
+    """A training checkpoint (export.load_checkpoint_net), and the input size it was trained at."""
     import torch
-    from . import model as M
-    ckpt = torch.load(path, map_location="cpu")
-    args = ckpt.get("args", {})
-    net = M.build_network(args.get("backbone", "small"), pretrained=False)
-    net.load_state_dict(ckpt["model"])
-    net.eval()
-    size = (args.get("input_size", 256), args.get("input_height") or args.get("input_size", 256))
+    from .export import load_checkpoint_net
+    net, args, _ = load_checkpoint_net(path)
+    size = (args["input_size"], args.get("input_height") or args["input_size"])
 
     def forward(image, pre_img, pre_hm, pre_hm_hp):
         with torch.no_grad():
