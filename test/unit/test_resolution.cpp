@@ -175,9 +175,9 @@ TEST(ResolutionTest, TheShippedModelGivesTheSameTracksAtEverySize) {
   // shipped one reads its corners less well there (open in the resolution
   // issue). On this one 12-frame scene: box_movenet_dr6 1.38 x the 4:3 error,
   // box_movenet_dr7 1.66 x, box_movenet_ft1 1.72 x; over the 12 held-out
-  // scenes of 60 frames at 1280 x 720 against 640 x 480 they are at 1.40-1.45 x
-  // frame by frame (models/README.md), so the scene's ratio moves by about 0.3
-  // between models. The bound keeps it from growing further.
+  // scenes of 60 frames at 1280 x 720 against 640 x 480 they are at 1.41-1.45 x
+  // (the full tracker's 2D error, models/README.md), so the scene's ratio moves
+  // by about 0.3 between models. The bound keeps it from growing further.
   expectTheSameTracksAtEverySize(runShippedModel, 1, 1.8);
 }
 
