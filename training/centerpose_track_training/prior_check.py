@@ -103,11 +103,9 @@ def check(forward, dataset, samples, shift_px=8.0, seed=3):
 def onnx_forward(path):
     """The exported model through OpenCV DNN, and its input size (w, h) from its description."""
     import cv2
+    from .from_onnx import description_facts
     net = cv2.dnn.readNetFromONNX(path)
-    fs = cv2.FileStorage(os.path.splitext(path)[0] + ".yaml", cv2.FILE_STORAGE_READ)
-    square = fs.getNode("input_size")  # a description gives one square side or both sides
-    size = ((int(square.real()),) * 2 if not square.empty()
-            else (int(fs.getNode("input_width").real()), int(fs.getNode("input_height").real())))
+    size = tuple(description_facts(os.path.splitext(path)[0] + ".yaml")[:2])
 
     def forward(image, pre_img, pre_hm, pre_hm_hp):
         for name, blob in (("image", image), ("pre_img", pre_img), ("pre_hm", pre_hm), ("pre_hm_hp", pre_hm_hp)):
