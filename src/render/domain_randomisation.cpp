@@ -166,8 +166,9 @@ void finishSceneRandomised(const SceneOptions& options, const DomainRandomisatio
   for (size_t i = 0; i < scene->objects.size(); ++i) {
     SceneObject& o = scene->objects[i];
     o.faces = boxFaceGeometry(o.dimensions_m);
+    Rng texels = rng.child();  // texture sizes follow the resolution (Rng::child)
     const std::vector<cv::Mat> tex =
-        makePackagingTextures(o.dimensions_m, options.object_texels_per_m * options.texel_scale, photos, rng);
+        makePackagingTextures(o.dimensions_m, options.object_texels_per_m * options.texel_scale, photos, texels);
     const double gloss = rng.chance(0.5) ? rng.uniform(0.1, 0.7) : 0.0;
     shadowed.receiver_id = int(i);
     for (int f = 0; f < 6; ++f) {
@@ -201,9 +202,12 @@ void finishSceneRandomised(const SceneOptions& options, const DomainRandomisatio
   const double ex = x_max - x_min, ey = y_max - y_min;
   const double floor_ppm = options.texel_scale * std::min(400.0, 3600.0 / std::max(ex, ey));
   const double wall_ppm = options.texel_scale * std::min(150.0, 2400.0 / std::max(ex, ey));
+  // Each texture from its own sub-stream: its size follows the resolution (Rng::child).
   cv::Mat floor;
-  if (surfaces) floor = tiledPhoto(*photos, cv::Size(int(ex * floor_ppm), int(ey * floor_ppm)), floor_ppm, rng.uniform(0.25, 0.8), rng);
-  if (floor.empty()) floor = makeFloorTexture(cv::Size(int(ex * floor_ppm), int(ey * floor_ppm)), floor_ppm, rng);
+  Rng floor_texels = rng.child();
+  const double floor_tile_m = rng.uniform(0.25, 0.8);
+  if (surfaces) floor = tiledPhoto(*photos, cv::Size(int(ex * floor_ppm), int(ey * floor_ppm)), floor_ppm, floor_tile_m, floor_texels);
+  if (floor.empty()) floor = makeFloorTexture(cv::Size(int(ex * floor_ppm), int(ey * floor_ppm)), floor_ppm, floor_texels);
   if (!table) bakePlaneShadows(casters, rig, 0.0, x_min, y_max, floor_ppm, &floor);
   auto& room = scene->room;
   room.clear();
@@ -219,8 +223,10 @@ void finishSceneRandomised(const SceneOptions& options, const DomainRandomisatio
     const double ppm = options.texel_scale * std::min(500.0, 1600.0 / std::max(hx, hy));
     const cv::Size size(std::max(8, int(2 * hx * ppm)), std::max(8, int(2 * hy * ppm)));
     cv::Mat top;
-    if (surfaces) top = tiledPhoto(*photos, size, ppm, rng.uniform(0.3, 1.0), rng);
-    if (top.empty()) top = makeFloorTexture(size, ppm, rng);
+    Rng top_texels = rng.child();
+    const double top_tile_m = rng.uniform(0.3, 1.0);
+    if (surfaces) top = tiledPhoto(*photos, size, ppm, top_tile_m, top_texels);
+    if (top.empty()) top = makeFloorTexture(size, ppm, top_texels);
     bakePlaneShadows(casters, rig, 0.0, c.x() - hx, c.y() + hy, ppm, &top);
     const Eigen::Vector3d to(c.x() - hx, c.y() + hy, 0.0), tu(2 * hx, 0, 0), tv(0, -2 * hy, 0);
     room.push_back(TexturedQuad());
@@ -246,14 +252,15 @@ void finishSceneRandomised(const SceneOptions& options, const DomainRandomisatio
     const double len = w < 2 ? ex : ey;
     const cv::Size size(std::max(8, int(len * wall_ppm)), std::max(8, int(height * wall_ppm)));
     cv::Mat wall;
-    if (surfaces && rng.chance(0.7)) wall = tiledPhoto(*photos, size, wall_ppm, rng.uniform(0.5, 2.0), rng);
-    if (wall.empty()) wall = makeWallTexture(size, wall_ppm, rng);
+    Rng wall_texels = rng.child();
+    if (surfaces && rng.chance(0.7)) wall = tiledPhoto(*photos, size, wall_ppm, rng.uniform(0.5, 2.0), wall_texels);
+    if (wall.empty()) wall = makeWallTexture(size, wall_ppm, wall_texels);
     for (int p = photos ? rng.uniformInt(0, 3) : 0; p > 0; --p) {
       const cv::Size ps(std::max(4, int(rng.uniform(0.4, 1.6) * wall_ppm)), std::max(4, int(rng.uniform(0.3, 1.2) * wall_ppm)));
       const cv::Rect r = cv::Rect(rng.uniformInt(0, std::max(0, size.width - ps.width)),
                                   rng.uniformInt(0, std::max(0, size.height / 2 - ps.height / 2)), ps.width, ps.height) &
                          cv::Rect(0, 0, size.width, size.height);
-      cv::Mat pic = photos->sample(PhotoKind::kScene, r.size(), rng);
+      cv::Mat pic = photos->sample(PhotoKind::kScene, r.size(), wall_texels);
       if (!pic.empty() && r.area() > 0) pic.copyTo(wall(r));
     }
     static const Eigen::Vector3d kOrigin[4] = {{0, 1, 0}, {1, 0, 0}, {1, 1, 0}, {0, 0, 0}};
@@ -263,7 +270,8 @@ void finishSceneRandomised(const SceneOptions& options, const DomainRandomisatio
     const Eigen::Vector3d v(0, 0, -height);
     addTiled(o, u, v, 1.0, pyramid(shadeSurface(wall, o, u, v, rig, 0.0)), cv::Vec3b(150, 150, 150), &room);
   }
-  cv::Mat ceiling = makeCeilingTexture(cv::Size(int(ex * 40), int(ey * 40)), rng);
+  Rng ceiling_texels = rng.child();
+  cv::Mat ceiling = makeCeilingTexture(cv::Size(int(ex * 40), int(ey * 40)), ceiling_texels);
   const Eigen::Vector3d co(x_min, y_min, top_z), cu(ex, 0, 0), cv_(0, ey, 0);
   auto ceiling_tex = pyramid(shadeSurface(ceiling, co, cu, cv_, rig, 0.0));
   scene->clear_bgr = cv::mean(ceiling_tex->levels.back());

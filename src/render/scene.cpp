@@ -88,7 +88,8 @@ void buildBoxFaces(const SceneOptions& options, const Light& light, int index, R
     if (options.flat) continue;
     const cv::Size size(std::clamp(int(std::lround(q.u_axis.norm() * options.object_texels_per_m * options.texel_scale)), 16, 640),
                         std::clamp(int(std::lround(q.v_axis.norm() * options.object_texels_per_m * options.texel_scale)), 16, 640));
-    const cv::Mat tex = makeBoxFaceTexture(size, roles[f], design, rng);
+    Rng texels = rng.child();  // size follows the resolution (Rng::child)
+    const cv::Mat tex = makeBoxFaceTexture(size, roles[f], design, texels);
     // Lambert per face: ambient + diffuse * max(0, n . l), n in the world.
     const Eigen::Vector3d n_world = object->T_world_object.linear() * q.v_axis.cross(q.u_axis).normalized();
     const double factor = light.ambient + light.diffuse * std::max(0.0, n_world.dot(light.direction_world));
@@ -248,15 +249,19 @@ void finishScene(const SceneOptions& options, double min_half_extent_m, Rng& rng
   const double wall_ppm = options.texel_scale * std::min(150.0, 2400.0 / std::max(ex, ey));
   const double lit_floor = L.ambient + L.diffuse * L.direction_world.z();
   if (!options.flat) {
-    cv::Mat floor = makeFloorTexture(cv::Size(int(ex * floor_ppm), int(ey * floor_ppm)), floor_ppm, rng);
+    // Each texture from its own sub-stream: its size follows the resolution (Rng::child).
+    Rng floor_texels = rng.child();
+    cv::Mat floor = makeFloorTexture(cv::Size(int(ex * floor_ppm), int(ey * floor_ppm)), floor_ppm, floor_texels);
     bakeShadows(*scene, x_min, y_max, floor_ppm, &floor);
     floor_tex = std::make_shared<TexturePyramid>(shade(floor, lit_floor, L.tint), 10);
     for (int w = 0; w < 4; ++w) {
       const double len = (w < 2 ? ex : ey);
-      cv::Mat wall = makeWallTexture(cv::Size(int(len * wall_ppm), int(height * wall_ppm)), wall_ppm, rng);
+      Rng wall_texels = rng.child();
+      cv::Mat wall = makeWallTexture(cv::Size(int(len * wall_ppm), int(height * wall_ppm)), wall_ppm, wall_texels);
       wall_tex[w] = std::make_shared<TexturePyramid>(shade(wall, L.ambient + L.diffuse * rng.uniform(0.1, 0.6), L.tint));
     }
-    cv::Mat ceiling = makeCeilingTexture(cv::Size(int(ex * 40), int(ey * 40)), rng);
+    Rng ceiling_texels = rng.child();
+    cv::Mat ceiling = makeCeilingTexture(cv::Size(int(ex * 40), int(ey * 40)), ceiling_texels);
     ceiling_tex = std::make_shared<TexturePyramid>(shade(ceiling, L.ambient, L.tint));
     const cv::Mat& cl = ceiling_tex->levels.back();
     const cv::Scalar mean = cv::mean(cl);

@@ -69,7 +69,9 @@ SequenceRenderer::SequenceRenderer(const RenderOptions& options, uint64_t seed) 
   scene_options.category = options_.category;
   scene_options.num_objects = options_.num_objects;
   scene_options.flat = options_.debug_flat;
-  // Texture resolution follows the rendered resolution (640 px wide = 1).
+  // Texture resolution follows the rendered resolution (640 px wide = 1); each
+  // texture draws from its own sub-stream (Rng::child), so the rest of the
+  // scene (prints, light, exposure, noise levels) is the same at any size.
   scene_options.texel_scale = std::clamp(options_.width * options_.supersample / 640.0, 0.25, 1.5);
   // 1. Objects, 2. camera path around them, 3. room around the path, light, textures.
   const bool randomised = options_.domain.enabled;

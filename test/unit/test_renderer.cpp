@@ -275,6 +275,48 @@ TEST(RendererTest, SameSeedGivesIdenticalOutputAndOtherSeedDoesNot) {
   fs::remove_all(root);
 }
 
+// One seed is one scene at any size (issue 20's resolution tests compare the
+// same scene at 320 x 240 and 1280 x 720): not only its geometry but its
+// textures, light and camera. Texture sizes follow the rendered resolution, so
+// each texture draws from its own sub-stream; when they drew from the scene's,
+// every later draw (the second box's print, the floor, the exposure) differed
+// with the size, and a 1280 x 960 frame halved twice was another picture than
+// the 320 x 240 one (mean difference 26-91 grey levels; now at most 7).
+TEST(RendererTest, OneSeedLooksTheSameAtAnySize) {
+  for (const bool randomised : {false, true}) {
+    RenderOptions small;
+    small.width = 320;
+    small.height = 240;
+    small.num_frames = 4;
+    small.num_objects = 2;
+    small.domain.enabled = randomised;
+    RenderOptions large = small;
+    large.width = 1280;
+    large.height = 960;
+    for (const uint64_t seed : {11u, 12u, 13u}) {
+      const SequenceRenderer a(small, seed), b(large, seed);
+      for (const int index : {0, 3}) {
+        const cv::Mat image_small = a.render(index).image_bgr;
+        cv::Mat image_large = b.render(index).image_bgr;
+        cv::pyrDown(image_large, image_large);
+        cv::pyrDown(image_large, image_large);
+        ASSERT_EQ(image_large.size(), image_small.size());
+        cv::Mat difference;
+        cv::absdiff(image_small, image_large, difference);
+        const cv::Scalar mean_difference = cv::mean(difference);
+        const cv::Scalar mean_small = cv::mean(image_small), mean_large = cv::mean(image_large);
+        const std::string where = std::string(randomised ? "randomised" : "textured") + " seed " +
+                                  std::to_string(seed) + " frame " + std::to_string(index);
+        for (int c = 0; c < 3; ++c) {
+          // Texel detail and aliasing differ; the picture does not.
+          EXPECT_LT(mean_difference[c], 12.0) << where << " channel " << c;
+          EXPECT_NEAR(mean_small[c], mean_large[c], 6.0) << where << " channel " << c;
+        }
+      }
+    }
+  }
+}
+
 TEST(RendererTest, RenderedSequenceReadsBackWithItsImages) {
   RenderOptions o;
   o.width = 64;

@@ -30,6 +30,11 @@ class Rng {
   }
   // A seed for a child generator (a cv::RNG for bulk pixel noise, a sub-stream).
   uint64_t childSeed() { return (static_cast<uint64_t>(next()) << 32) | next(); }
+  // A sub-stream: two draws from this one, however many the child makes. What
+  // draws a count that follows the rendered size (texels of a texture) takes a
+  // child, so that the scene's later draws, and with them the scene, are the
+  // same at any resolution.
+  Rng child() { return Rng(childSeed()); }
 
  private:
   std::mt19937 engine_;
