@@ -498,6 +498,7 @@ bool runEvaluation(const std::vector<Sequence>& sequences, const std::vector<std
       "Frame by frame: PnP per detection; tracker rows: the tracks that pass the output gate. 2D error: mean "
       "corner distance in normalised image coordinates; consistency: mean world-frame 3D IoU between a track's "
       "boxes at most 5 frames apart; jitter: world-frame pose change per frame.");
+  addSceneIntervals(options.bootstrap, options.eval.iou_threshold, result);
   return true;
 }
 

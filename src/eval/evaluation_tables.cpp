@@ -54,11 +54,22 @@ std::vector<Column> columns(const EvaluatorParams& p) {
   };
 }
 
+std::string interval(const ApInterval& i) { return i.valid() ? fixed(i.low, 3) + "-" + fixed(i.high, 3) : "-"; }
+
+// The columns of these rows: the scene interval's only when some row has one.
+std::vector<Column> columns(const EvaluatorParams& p, const std::vector<RunResult>& rows) {
+  std::vector<Column> cols = columns(p);
+  bool any = false;
+  for (const RunResult& r : rows) any = any || r.report.ap_iou_interval.valid();
+  if (any) cols.push_back({"AP 95 % (scenes)", [](const Report& r) { return interval(r.ap_iou_interval); }});
+  return cols;
+}
+
 }  // namespace
 
 std::string formatTerminalTable(const std::string& title, const std::vector<RunResult>& rows,
                                 const EvaluatorParams& params) {
-  const std::vector<Column> cols = columns(params);
+  const std::vector<Column> cols = columns(params, rows);
   size_t label_width = 6;
   for (const RunResult& r : rows) label_width = std::max(label_width, r.run.label.size());
   std::vector<size_t> widths;
@@ -86,7 +97,7 @@ std::string formatTerminalTable(const std::string& title, const std::vector<RunR
 
 std::string formatMarkdownTable(const std::string& title, const std::vector<RunResult>& rows,
                                 const EvaluatorParams& params, const std::vector<std::string>& notes) {
-  const std::vector<Column> cols = columns(params);
+  const std::vector<Column> cols = columns(params, rows);
   std::ostringstream out;
   out << "## " << title << "\n\n| Method |";
   for (const Column& c : cols) out << " " << c.name << " |";
@@ -106,16 +117,43 @@ std::string formatMarkdownTable(const std::string& title, const std::vector<RunR
 std::string formatCsvTable(const std::vector<RunResult>& rows) {
   std::ostringstream out;
   out << "key,label,ap_iou,ap_azimuth,ap_elevation,corner_error_norm,consistency,mean_iou,"
-         "translation_jitter_m,rotation_jitter_deg,num_frames,num_predictions,num_ground_truths,num_matched\n";
+         "translation_jitter_m,rotation_jitter_deg,num_frames,num_predictions,num_ground_truths,num_matched,"
+         "ap_iou_low,ap_iou_high\n";
   for (const RunResult& row : rows) {
     const Report& r = row.report;
     out << row.run.key << ",\"" << row.run.label << "\"," << csvNumber(r.ap_iou) << ',' << csvNumber(r.ap_azimuth)
         << ',' << csvNumber(r.ap_elevation) << ',' << csvNumber(r.mean_corner_error_norm) << ','
         << csvNumber(r.consistency) << ',' << csvNumber(r.mean_iou) << ',' << csvNumber(r.mean_translation_jitter_m)
         << ',' << csvNumber(r.mean_rotation_jitter_deg) << ',' << r.num_frames << ',' << r.num_predictions << ','
-        << r.num_ground_truths << ',' << r.num_matched << "\n";
+        << r.num_ground_truths << ',' << r.num_matched << ',' << csvNumber(r.ap_iou_interval.low) << ','
+        << csvNumber(r.ap_iou_interval.high) << "\n";
   }
   return out.str();
+}
+
+void addSceneIntervals(const BootstrapParams& params, double iou_threshold, EvaluationResult* result) {
+  if (params.resamples <= 0) return;
+  for (auto* table : {&result->table1, &result->table2})
+    for (RunResult& r : *table)
+      r.report.ap_iou_interval =
+          bootstrapApInterval(r.records, r.report.ground_truths_per_sequence, iou_threshold, params);
+  const RunResult* reference = nullptr;
+  for (const RunResult& r : result->table1) reference = r.run.key == "frame_by_frame" ? &r : reference;
+  char text[320];
+  std::snprintf(text, sizeof(text), "AP 95 %% (scenes): the central %g %% of the AP@%g over %d resamples of the scenes "
+                "with replacement (eval/bootstrap.h).", 100.0 * params.level, iou_threshold, params.resamples);
+  std::string note = text;
+  if (reference) {
+    for (const RunResult& r : result->table1) {
+      if (&r == reference) continue;
+      const ApInterval d = bootstrapApDifference(r.records, reference->records,
+                                                 reference->report.ground_truths_per_sequence, iou_threshold, params);
+      std::snprintf(text, sizeof(text), " %s minus frame by frame: %+.4f (%+.3f to %+.3f).", r.run.label.c_str(),
+                    r.report.ap_iou - reference->report.ap_iou, d.low, d.high);
+      note += text;
+    }
+  }
+  result->notes.push_back(note);
 }
 
 std::string perFrameCsvRows(const RunResult& result) {

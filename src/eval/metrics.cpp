@@ -229,6 +229,8 @@ void ObjectronEvaluator::addFrame(const std::vector<EvalPrediction>& predictions
   const int steps = params_.symmetric ? params_.symmetric_steps : 0;
   ++num_frames_;
   num_ground_truths_ += int(truths.size());
+  if (int(ground_truths_per_sequence_.size()) <= sequence_) ground_truths_per_sequence_.resize(size_t(sequence_) + 1, 0);
+  ground_truths_per_sequence_[size_t(sequence_)] += int(truths.size());
   // 0. Each prediction's metric scale factor: the ground plane's, once per
   //    prediction (NaN when not asked, or when the box is above the horizon),
   //    else height_m / dimensions_rel.y() with the height of the truth it meets.
@@ -339,6 +341,7 @@ Report ObjectronEvaluator::report() const {
   report.num_frames = num_frames_;
   report.num_predictions = int(records_.size());
   report.num_ground_truths = num_ground_truths_;
+  report.ground_truths_per_sequence = ground_truths_per_sequence_;
 
   std::vector<double> ious, corner, azimuth, elevation, t_jitter, r_jitter;
   for (const FrameRecord& r : records_) {

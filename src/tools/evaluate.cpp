@@ -48,6 +48,8 @@ void usage() {
          "  --min-visible F       ground truths less visible than F are not counted (default 0.1)\n"
          "  --max-frames N        frames per sequence (default all)\n"
          "  --max-sequences N     the first N sequences (by name; default all)\n"
+         "  --bootstrap N         AP@0.5's 95 % interval over N resamples of the scenes, and each\n"
+         "                        row's paired difference from frame by frame (default 1000; 0: off)\n"
          " noisy ground-truth initialisation (Table II):\n"
          "  --noisy-scale F       size std, fraction (default 0.2)\n"
          "  --noisy-rot-deg DEG   rotation std (default 5)\n"
@@ -146,6 +148,7 @@ struct Options {
 
 bool parseArgs(int argc, char** argv, Options* o) {
   EvaluationOptions& r = o->run;
+  r.bootstrap.resamples = 1000;  // the tool's default (the library's is off)
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -171,6 +174,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--min-visible") r.min_visible = std::stod(value());
     else if (a == "--max-frames") r.max_frames = std::stoi(value());
     else if (a == "--max-sequences") o->max_sequences = std::stoi(value());
+    else if (a == "--bootstrap") r.bootstrap.resamples = std::stoi(value());
     else if (a == "--noisy-scale") r.noisy_init.sigma_scale = std::stod(value());
     else if (a == "--noisy-rot-deg") r.noisy_init.sigma_rot_deg = std::stod(value());
     else if (a == "--noisy-trans-m") r.noisy_init.sigma_trans_m = std::stod(value());
@@ -270,7 +274,8 @@ nlohmann::json reportJson(const Report& r) {
           {"mean_rotation_jitter_deg", number(r.mean_rotation_jitter_deg)},
           {"ap_vs_iou", curve(r.ap_vs_iou)},
           {"ap_vs_azimuth", curve(r.ap_vs_azimuth)},
-          {"ap_vs_elevation", curve(r.ap_vs_elevation)}};
+          {"ap_vs_elevation", curve(r.ap_vs_elevation)},
+          {"ap_iou_interval", {number(r.ap_iou_interval.low), number(r.ap_iou_interval.high)}}};
 }
 
 nlohmann::json summaryJson(const EvaluationResult& result, const EvaluationOptions& options) {

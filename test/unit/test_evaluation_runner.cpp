@@ -163,6 +163,34 @@ TEST(EvaluationRunnerTest, NoiselessSimulatedNetworkGivesApOneInEveryRow) {
   }
 }
 
+// Asked for, every row gets its AP's scene interval and the note each tracker
+// row's paired difference from frame by frame; the CSV carries the interval.
+TEST(EvaluationRunnerTest, SceneIntervalsWhenAsked) {
+  const std::vector<Sequence> sequences = {orbitSequence("a", 12, 0.3), orbitSequence("b", 12, -0.2),
+                                           orbitSequence("c", 12, 0.5)};
+  EvaluationOptions options = noisyOptions();
+  options.bootstrap.resamples = 200;
+  EvaluationResult result;
+  std::string error;
+  ASSERT_TRUE(runEvaluation(sequences, {}, options, tableOneRuns(), {}, &result, &error)) << error;
+  for (const RunResult& r : result.table1) {
+    SCOPED_TRACE(r.run.key);
+    ASSERT_TRUE(r.report.ap_iou_interval.valid());
+    EXPECT_LE(r.report.ap_iou_interval.low, r.report.ap_iou + 1e-12);
+    EXPECT_GE(r.report.ap_iou_interval.high, r.report.ap_iou - 1e-12);
+    EXPECT_EQ(r.report.ground_truths_per_sequence.size(), 3u);
+  }
+  const std::string& note = result.notes.back();
+  EXPECT_NE(note.find("over 200 resamples"), std::string::npos) << note;
+  EXPECT_NE(note.find("minus frame by frame"), std::string::npos) << note;
+  EXPECT_NE(formatCsvTable(result.table1).find("ap_iou_low,ap_iou_high"), std::string::npos);
+  EXPECT_NE(formatMarkdownTable("t", result.table1, options.eval, {}).find("AP 95 % (scenes)"), std::string::npos);
+  // Off (the library's default): no interval, no column.
+  ASSERT_TRUE(runEvaluation(sequences, {}, noisyOptions(), tableOneRuns(), {}, &result, &error)) << error;
+  EXPECT_FALSE(result.table1[0].report.ap_iou_interval.valid());
+  EXPECT_EQ(formatMarkdownTable("t", result.table1, options.eval, {}).find("AP 95 %"), std::string::npos);
+}
+
 TEST(EvaluationRunnerTest, FullTrackerIsMoreConsistentThanFrameByFrameUnderNoise) {
   const std::vector<Sequence> sequences = {orbitSequence("a", 40, 0.3)};
   EvaluationResult result;

@@ -173,12 +173,13 @@ TEST(ResolutionTest, TheShippedModelGivesTheSameTracksAtEverySize) {
   // A 16:9 frame is a band of the 4:3 view (the same corners, all inside it),
   // letterboxed with bars: another input for a trained network, and the
   // shipped one reads its corners less well there (open in the resolution
-  // issue). On this one 12-frame scene: box_movenet_dr6 1.38 x the 4:3 error,
-  // box_movenet_dr7 1.66 x, box_movenet_ft1 1.72 x; over the 12 held-out
-  // scenes of 60 frames at 1280 x 720 against 640 x 480 they are at 1.41-1.45 x
-  // (the full tracker's 2D error, models/README.md), so the scene's ratio moves
-  // by about 0.3 between models. The bound keeps it from growing further.
-  expectTheSameTracksAtEverySize(runShippedModel, 1, 1.8);
+  // issue). On this one 12-frame scene, when a texture's draws still moved
+  // the scene's later ones with the image width (other prints at every
+  // width): box_movenet_dr6 1.38 x the 4:3 error, box_movenet_dr7 1.66 x,
+  // box_movenet_ft1 1.72 x. With one scene at every size (Rng::child) the two
+  // sizes of each aspect agree within 3 % and box_movenet_ft1 is at 1.80 x.
+  // The bound, 0.1 above that, keeps the ratio from growing further.
+  expectTheSameTracksAtEverySize(runShippedModel, 1, 1.9);
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include "centerpose_track/core/prior_renderer.h"
 #include "centerpose_track/core/simulated_network.h"
 #include "centerpose_track/core/tracker.h"
+#include "centerpose_track/eval/bootstrap.h"
 #include "centerpose_track/eval/metrics.h"
 #include "centerpose_track/io/sequence.h"
 
@@ -75,6 +76,7 @@ struct EvaluationOptions {
   bool preload_images = false;        // onnx: read a sequence's images at beginSequence
   CoreParams core;
   EvaluatorParams eval;
+  BootstrapParams bootstrap{0};  // scene intervals of AP@iou_threshold (bootstrap.h); 0 resamples: none
   double min_visible = 0.1;  // ground truths less visible do not count
   int max_frames = -1;       // per sequence, -1 = all
   // Simulated network: sequence i uses sim_seed + i in every run.
@@ -163,18 +165,25 @@ bool runEvaluation(const std::vector<Sequence>& sequences, const std::vector<std
                    const EvaluationOptions& options, const std::vector<RunSpec>& table1_runs,
                    const std::vector<RunSpec>& table2_runs, EvaluationResult* result, std::string* error);
 
+// Each row's scene interval of AP@iou_threshold (Report::ap_iou_interval) and a
+// note with every other Table I row's paired difference from frame by frame
+// (bootstrap.h); nothing when params.resamples is 0. runEvaluation calls it.
+void addSceneIntervals(const BootstrapParams& params, double iou_threshold, EvaluationResult* result);
+
 constexpr const char* kTableOneTitle = "Table I: ablation (frame by frame, filtering, prior heatmaps)";
 constexpr const char* kTableTwoTitle = "Table II: track initialisation (CenterPoseTrack)";
 
 // Tables: columns AP@IoU, AP@azimuth, AP@elevation, 2D error, consistency, then
-// the mean 3D IoU, the pose jitter and the counts.
+// the mean 3D IoU, the pose jitter, the counts and, when computed, the AP@IoU's
+// scene interval.
 std::string formatTerminalTable(const std::string& title, const std::vector<RunResult>& rows,
                                 const EvaluatorParams& params);
 std::string formatMarkdownTable(const std::string& title, const std::vector<RunResult>& rows,
                                 const EvaluatorParams& params, const std::vector<std::string>& notes);
 // Header + one line per row: key,label,ap_iou,ap_azimuth,ap_elevation,
 // corner_error_norm,consistency,mean_iou,translation_jitter_m,
-// rotation_jitter_deg,num_frames,num_predictions,num_ground_truths,num_matched
+// rotation_jitter_deg,num_frames,num_predictions,num_ground_truths,num_matched,
+// ap_iou_low,ap_iou_high (the scene interval; nan when not computed)
 std::string formatCsvTable(const std::vector<RunResult>& rows);
 
 // Writes table1.md, table1.csv, table2.md, table2.csv (tables without rows are

@@ -4,6 +4,7 @@
 // evaluator that accumulates them frame by frame.
 #pragma once
 
+#include <cmath>
 #include <limits>
 #include <map>
 #include <string>
@@ -228,6 +229,13 @@ struct ApCurve {
   std::vector<double> ap;
 };
 
+// A central interval of an AP (eval/bootstrap.h); NaN: not computed.
+struct ApInterval {
+  double low = std::numeric_limits<double>::quiet_NaN();
+  double high = std::numeric_limits<double>::quiet_NaN();
+  bool valid() const { return std::isfinite(low) && std::isfinite(high); }
+};
+
 struct Report {
   int num_frames = 0;
   int num_predictions = 0;
@@ -248,6 +256,8 @@ struct Report {
   double mean_translation_jitter_m = 0.0;
   double mean_rotation_jitter_deg = 0.0;
   ApCurve ap_vs_iou, ap_vs_azimuth, ap_vs_elevation;
+  std::vector<int> ground_truths_per_sequence;  // by FrameRecord::sequence
+  ApInterval ap_iou_interval;  // over scenes (bootstrap.h), filled by the evaluation runner when asked
 };
 
 class ObjectronEvaluator {
@@ -284,6 +294,7 @@ class ObjectronEvaluator {
   int frame_ = 0;
   int num_frames_ = 0;
   int num_ground_truths_ = 0;
+  std::vector<int> ground_truths_per_sequence_;
   std::vector<FrameRecord> records_;
   std::map<std::pair<int, int>, TrackHistory> tracks_;  // (sequence, track_id)
 };
