@@ -24,6 +24,7 @@ struct Pipeline::Impl {
   std::vector<Track> output;
   PriorHeatmaps prior;
   bool has_prior = false;  // `prior` belongs to the previous frame
+  int frames_since_reset = 0;  // CoreParams::priorOnFrame's k
   int prior_width = 0, prior_height = 0;
 
   explicit Impl(const PipelineConfig& c)
@@ -72,7 +73,8 @@ const std::vector<Track>& Pipeline::process(const cv::Mat& bgr, const CameraIntr
 
   // SPEC 4.2: the network on this frame, conditioned on the previous frame's tracks.
   const Clock::time_point t0 = Clock::now();
-  const bool feed_prior = p.config.use_prior_heatmaps && p.has_prior;
+  const bool feed_prior =
+      p.config.use_prior_heatmaps && p.has_prior && p.config.core.priorOnFrame(p.frames_since_reset++);
   const Heads heads = p.network->infer(bgr, feed_prior ? &p.prior : nullptr);
   const Clock::time_point t1 = Clock::now();
   p.detections = p.decoder.decode(heads, letterbox);
@@ -106,6 +108,7 @@ void Pipeline::reset() {
   impl_->tracker.reset();
   impl_->network->reset();
   impl_->has_prior = false;
+  impl_->frames_since_reset = 0;
   impl_->output.clear();
   impl_->detections.clear();
 }

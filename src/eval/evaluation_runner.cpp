@@ -393,7 +393,8 @@ bool runSequence(const RunSpec& run, const Sequence& sequence, const std::string
   for (int k = 0; k < num_frames; ++k) {
     const SequenceFrame& frame = sequence.frames[k];
     // SPEC 4.1-4.2: the network on this frame, conditioned on the last tracks.
-    if (!network->infer(k, feed_prior && has_prior ? &prior : nullptr, &heads, error)) return false;
+    const bool with_prior = feed_prior && has_prior && core.priorOnFrame(k);
+    if (!network->infer(k, with_prior ? &prior : nullptr, &heads, error)) return false;
     const std::vector<Detection> detections = decoder.decode(heads, letterbox);
     std::vector<EvalPrediction> predictions;
     if (frame_by_frame) {

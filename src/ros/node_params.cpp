@@ -66,6 +66,7 @@ void readCoreParams(const ros::NodeHandle& core, CoreParams* p) {
   read(core, "prior_min_score", &p->prior_min_score);
   read(core, "prior_min_overlap", &p->prior_min_overlap);
   read(core, "prior_at_filtered_corners", &p->prior_at_filtered_corners);
+  read(core, "prior_every_n_frames", &p->prior_every_n_frames);
 }
 
 bool fail(std::string* error, const std::string& message) {

@@ -347,6 +347,18 @@ TEST(TrackerTest, TheFrontEndsRejectConfidenceConstantsTheWrongWayRound) {
   }
 }
 
+// prior_every_n_frames: 1 feeds the prior on every frame (the paper), n on
+// frames n - 1, 2n - 1, ... since the reset (frame 0 has no prior anyway).
+TEST(TrackerTest, ThePriorGoesInOnOneFrameInN) {
+  for (const int n : {1, 2, 3}) {
+    CoreParams p;
+    p.prior_every_n_frames = n;
+    std::string pattern;
+    for (int k = 0; k < 7; ++k) pattern += p.priorOnFrame(k) ? 'P' : '-';
+    EXPECT_EQ(pattern, n == 1 ? "PPPPPPP" : n == 2 ? "-P-P-P-" : "--P--P-") << n;
+  }
+}
+
 // Every numeric constant has its range (a node parameter or a flag set to a
 // negative variance or NaN would otherwise give silent NaN corners), and the
 // documented sentinels still run.
@@ -369,6 +381,7 @@ TEST(TrackerTest, TheFrontEndsRejectEveryConstantOutOfItsRange) {
       {"pnp_retry_rms_px", [](CoreParams& p) { p.pnp_retry_rms_px = -1.0; }},
       {"prior_min_overlap", [](CoreParams& p) { p.prior_min_overlap = 0.0; }},
       {"prior_min_score", [](CoreParams& p) { p.prior_min_score = 2.0; }},
+      {"prior_every_n_frames", [](CoreParams& p) { p.prior_every_n_frames = 0; }},
   };
   for (const auto& [name, set] : bad) {
     CoreParams p;

@@ -135,6 +135,16 @@ struct CoreParams {
   // 640 x 480 blur + noise (48 scenes) 0.688 -> 0.702, 1280 x 720 (16) 0.686 ->
   // 0.698, 640 x 480 (16) 0.675 -> 0.673, 320 x 240 (48) 0.645 -> 0.645.
   bool prior_at_filtered_corners = true;
+  // The prior heatmaps fed on one frame in n, zeros on the others (1: every
+  // frame, the paper; not in it otherwise). The network follows its own prior
+  // in part, so a track's corner error can grow from frame to frame; a frame
+  // without it reads the corners from the image alone and breaks that loop.
+  // Tuning scenes, box_movenet_ft1, full AP@0.5, n = 1 -> 2 (paired 95 % over
+  // resampled scenes): 640 x 480 0.673 -> 0.706 (+0.013..+0.053), 1280 x 720
+  // 0.660 -> 0.691 (+0.006..+0.058), 320 x 240 0.691 -> 0.701 (+0.001..+0.019).
+  int prior_every_n_frames = 1;
+  // Whether the prior goes into the network on the k-th frame since the tracker's reset (k from 0).
+  bool priorOnFrame(int k) const { return k % prior_every_n_frames == prior_every_n_frames - 1; }
 };
 
 // The same parameters with their pixel constants in image pixels, for a frame
@@ -192,6 +202,7 @@ inline const char* coreParamsError(const CoreParams& c) {
     return "core: pnp_epnp_below >= 0 and a finite pnp_retry_rms_px >= 0 required";
   if (!unit(c.prior_min_score) || !(c.prior_min_overlap > 0.0 && c.prior_min_overlap < 1.0))
     return "core: prior_min_score must lie in [0, 1] and prior_min_overlap in (0, 1)";
+  if (c.prior_every_n_frames < 1) return "core: prior_every_n_frames must be >= 1";
   return nullptr;
 }
 
