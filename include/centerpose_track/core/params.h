@@ -141,7 +141,9 @@ struct CoreParams {
   // without it reads the corners from the image alone and breaks that loop.
   // Tuning scenes, box_movenet_ft1, full AP@0.5, n = 1 -> 2 (paired 95 % over
   // resampled scenes): 640 x 480 0.673 -> 0.706 (+0.013..+0.053), 1280 x 720
-  // 0.660 -> 0.691 (+0.006..+0.058), 320 x 240 0.691 -> 0.701 (+0.001..+0.019).
+  // 0.660 -> 0.691 (+0.006..+0.058), 320 x 240 0.691 -> 0.701 (+0.001..+0.019);
+  // held out, renders +0.007 to +0.025, but on the real cube the same AP with
+  // a mean IoU of 0.687 against 0.717, so 1 stays the default (models/README.md).
   int prior_every_n_frames = 1;
   // Whether the prior goes into the network on the k-th frame since the tracker's reset (k from 0).
   bool priorOnFrame(int k) const { return k % prior_every_n_frames == prior_every_n_frames - 1; }
