@@ -6,7 +6,8 @@
 #   scripts/compare_models.sh [OLD.onnx] NEW.onnx
 #
 # The renders' rows: frame by frame, w/ filtering (the tracker with zero priors:
-# what a model's prior heatmaps are worth) and the full tracker.
+# what a model's prior heatmaps are worth) and the full tracker, each with its
+# scene interval, and NEW minus OLD on paired scene resamples (paired_ap.py).
 # Renders are scored with evaluate --any-labelling (a box's labels are a convention;
 # docs/evaluation.md), the real cube by its 24 labellings anyway. OLD defaults to
 # models/box.onnx. Time is only worth quoting from an idle host (no training
@@ -35,6 +36,12 @@ done
 mkdir -p "$OUT"
 name() { basename "$1" .onnx; }
 table() { grep -E "^CenterPose" "$1" || cat "$1" >&2; }
+# NEW minus OLD on paired resamples of the same scenes (scripts/paired_ap.py):
+# paired LABEL SEQUENCES NEW_CSV OLD_CSV METHOD
+paired() {
+  echo "$1, $(name "$NEW") minus $(name "$OLD"), $5: $(/usr/bin/python3 "$REPO/scripts/paired_ap.py" "$3:$5" "$4:$5" \
+    --sequences "$2" | tail -1)"
+}
 
 echo "== time: network + tracker, node default flip (alternate), real cube, $THREADS threads, one run"
 [ -d "$REPO/data/real" ] || bash "$REPO/scripts/real_sequences.sh"
@@ -59,6 +66,10 @@ for m in "$OLD" "$NEW"; do
     echo "$(name "$m"): $(table "$log")"
   done
 done
+for r in frame_by_frame full; do
+  paired "48 held-out renders" "$E48" "$OUT/eval48_$(name "$NEW")_$r/per_frame.csv" \
+    "$OUT/eval48_$(name "$OLD")_$r/per_frame.csv" "$r"
+done
 
 # Both models on N scenes of seeds SEED.. (blur, noise, 60 frames) rendered at each size
 # under data/DIR/WxH: image_sizes DIR N SEED SIZE...
@@ -73,9 +84,11 @@ image_sizes() {
     for m in "$OLD" "$NEW"; do
       log="$OUT/${set}_${size}_$(name "$m").txt"
       "$BIN/evaluate" --sequences "$dir" --model "$m" --threads "$THREADS" --rows frame_by_frame,filtering,full --tables 1 \
-        --metric-scale plane --any-labelling --flip-test alternate > "$log" 2>&1
+        --metric-scale plane --any-labelling --flip-test alternate --out-dir "${log%.txt}" > "$log" 2>&1
       table "$log" | sed "s/^/$(name "$m"): /"
     done
+    paired "$set $size" "$dir" "$OUT/${set}_${size}_$(name "$NEW")/per_frame.csv" \
+      "$OUT/${set}_${size}_$(name "$OLD")/per_frame.csv" full
   done
 }
 image_sizes res 12 910000 "${SIZES[@]}"
