@@ -73,8 +73,8 @@ const std::vector<Track>& Pipeline::process(const cv::Mat& bgr, const CameraIntr
 
   // SPEC 4.2: the network on this frame, conditioned on the previous frame's tracks.
   const Clock::time_point t0 = Clock::now();
-  const bool feed_prior =
-      p.config.use_prior_heatmaps && p.has_prior && p.config.core.priorOnFrame(p.frames_since_reset++);
+  const bool prior_frame = p.config.core.priorOnFrame(p.frames_since_reset++);  // frame k since the reset
+  const bool feed_prior = p.config.use_prior_heatmaps && p.has_prior && prior_frame;
   const Heads heads = p.network->infer(bgr, feed_prior ? &p.prior : nullptr);
   const Clock::time_point t1 = Clock::now();
   p.detections = p.decoder.decode(heads, letterbox);
