@@ -15,8 +15,12 @@ import argparse
 import csv
 import json
 import os
+import sys
 
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from fit_confidence import voc_ap  # noqa: E402  (the AP as src/eval/metrics.cpp computes it)
 
 
 def read_run(spec):
@@ -47,28 +51,18 @@ def ground_truths(folder, min_visible):
     return out
 
 
-def weighted_ap(order_tp, order_w, num_truths):
-    """VOC AP of predictions already ranked by score (stable), each counted w times."""
-    keep = order_w > 0
-    tp = np.cumsum(np.where(order_tp, order_w, 0)[keep])
-    fp = np.cumsum(np.where(order_tp, 0, order_w)[keep])
-    if num_truths <= 0 or tp.size == 0:
-        return 0.0
-    recall = np.concatenate([[0.0], tp / num_truths, [1.0]])
-    precision = np.concatenate([[0.0], tp / (tp + fp), [0.0]])
-    precision = np.maximum.accumulate(precision[::-1])[::-1]
-    return float(np.sum((recall[1:] - recall[:-1]) * precision[1:]))
+class Run:
+    """One run's predictions, each with the index of its scene."""
 
-
-class Ranked:
     def __init__(self, run, index):
-        names, scores, tp = run
-        order = np.argsort(-scores, kind="stable")
-        self.scene = np.array([index[names[i]] for i in order], dtype=int)
-        self.tp = tp[order]
+        names, self.scores, self.tp = run
+        self.scene = np.array([index[n] for n in names], dtype=int)
 
     def ap(self, scene_weights, truths):
-        return weighted_ap(self.tp, scene_weights[self.scene], float(np.dot(scene_weights, truths)))
+        """fit_confidence.voc_ap (src/eval/metrics.cpp's AP) with each prediction
+        counted as often as its scene was drawn."""
+        repeat = scene_weights[self.scene].astype(int)
+        return voc_ap(np.repeat(self.scores, repeat), np.repeat(self.tp, repeat), float(np.dot(scene_weights, truths)))
 
 
 def paired(run_a, run_b, truths_by_name, resamples=1000, level=0.95, seed=1):
@@ -80,7 +74,7 @@ def paired(run_a, run_b, truths_by_name, resamples=1000, level=0.95, seed=1):
         if unknown:
             raise SystemExit(f"sequences not in --sequences: {sorted(unknown)[:3]}")
     truths = np.array([truths_by_name[n] for n in names], dtype=float)
-    a, b = Ranked(run_a, index), Ranked(run_b, index)
+    a, b = Run(run_a, index), Run(run_b, index)
     ones = np.ones(len(names))
     rng = np.random.default_rng(seed)
     diff = []
