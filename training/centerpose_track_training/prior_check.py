@@ -6,9 +6,14 @@ each object's centre cell it reports the corner error (decoded as the
 centre-score peak near that cell plus its corner offsets, input px), the
 centre score and the mean corner log-variance with and without the prior,
 and how far the decoded corners move with the shifted prior, as a fraction
-of the shift: 0 reads the corners from the image, 1 copies the prior. A
-network that copies its prior keeps its tracks' errors (training/README,
-the prior options); one that reads it well gains from a right prior.
+of the shift: 0 reads the corners from the image, 1 copies the prior. The
+same with the prior's box made longer along one axis (--stretch, a wrong
+size), and with the kind of error a tracker feeds back: the network's own
+frame-by-frame corners on the frame before (own_prior.py), a plausible box
+a few pixels off, which a network may follow where it rejects a shifted
+truth. A network that copies its prior keeps its tracks' errors
+(training/README, the prior options); one that reads it well gains from a
+right prior.
 
     PYTHONPATH=training /usr/bin/python3 -m centerpose_track_training.prior_check \\
         --model models/box.onnx --data data/tune_res48/640x480 --samples 80
@@ -22,6 +27,7 @@ import os
 import numpy as np
 
 from .data import LABELS, SequenceDataset
+from .own_prior import decode_previous, track_points
 from .prior_noise import render_prior
 from .targets import heatmap_radius
 
@@ -43,11 +49,25 @@ def objects_from_targets(sample):
     return out
 
 
-def truth_prior(objects, input_wh, shift_px=(0.0, 0.0)):
-    """pre_hm, pre_hm_hp with every object at its truth, moved by shift_px."""
+# Corner channel j has the bits (x y z) of its corner's signs (prior_noise.py):
+# channels j and j ^ 0b100 are the two ends of one edge along the box's x axis.
+X_EDGE_PARTNER = [j ^ 0b100 for j in range(8)]
+
+
+def stretched(corners, stretch):
+    """The corners of a box whose x dimension is (1 + stretch) times the truth,
+    to first order in 2D: each end of an x edge moves along that edge by
+    stretch / 2 of its length. A track's wrong size looks like this in its prior."""
+    return corners + 0.5 * stretch * (corners - corners[X_EDGE_PARTNER])
+
+
+def truth_prior(objects, input_wh, shift_px=(0.0, 0.0), stretch=0.0):
+    """pre_hm, pre_hm_hp with every object at its truth, moved by shift_px,
+    its corners stretched along x by stretch (stretched())."""
     shift = np.asarray(shift_px, np.float64)
     points = []
     for _, centre, corners in objects:
+        corners = stretched(corners, stretch) if stretch else corners
         lo, hi = corners.min(axis=0), corners.max(axis=0)
         r = heatmap_radius(hi[1] - lo[1], hi[0] - lo[0])
         points.append(dict(kind="centre", channel=0, xy=centre + shift, radius=r, peak=CENTRE_PEAK))
@@ -70,7 +90,15 @@ def decode_at(heads, cell):
     return corners, float(hm[py, px]), log_var
 
 
-def check(forward, dataset, samples, shift_px=8.0, seed=3):
+def follow_fraction(moved, prior_moved):
+    """How far the decoded corners moved along the prior's move, as a fraction of it
+    (least squares over the 8 corners: 0 read from the image, 1 copied)."""
+    moved, prior_moved = np.asarray(moved, np.float64), np.asarray(prior_moved, np.float64)
+    norm = float((prior_moved * prior_moved).sum())
+    return float((moved * prior_moved).sum()) / norm if norm > 0 else float("nan")
+
+
+def check(forward, dataset, samples, shift_px=8.0, seed=3, stretch=0.2):
     """forward(image, pre_img, pre_hm, pre_hm_hp) -> {head: C x H x W}; returns
     the means over objects (see the module doc) and the number of objects."""
     rng = np.random.default_rng(seed)
@@ -84,18 +112,73 @@ def check(forward, dataset, samples, shift_px=8.0, seed=3):
         zero = (np.zeros((1, h, w), np.float32), np.zeros((8, h, w), np.float32))
         runs = {name: forward(s["image"], s["pre_img"], *prior) for name, prior in
                 (("zero", zero), ("truth", truth_prior(objects, (w, h))),
-                 ("shifted", truth_prior(objects, (w, h), (shift_px, 0.0))))}
+                 ("shifted", truth_prior(objects, (w, h), (shift_px, 0.0))),
+                 ("stretched", truth_prior(objects, (w, h), stretch=stretch)))}
         for cell, _, corners in objects:
             d = {name: decode_at(heads, cell) for name, heads in runs.items()}
             rows.append(dict(
                 error_zero=np.abs(d["zero"][0] - corners).mean(), error_truth=np.abs(d["truth"][0] - corners).mean(),
                 score_zero=d["zero"][1], score_truth=d["truth"][1],
                 log_var_zero=d["zero"][2], log_var_truth=d["truth"][2],
-                follow=(d["shifted"][0] - d["truth"][0])[:, 0].mean() / shift_px))
+                follow=(d["shifted"][0] - d["truth"][0])[:, 0].mean() / shift_px,
+                follow_stretch=follow_fraction(d["stretched"][0] - d["truth"][0],
+                                               stretched(corners, stretch) - corners)))
     if not rows:
         return {"objects": 0}
     result = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
     result["follow_median"] = float(np.median([r["follow"] for r in rows]))
+    result["follow_stretch_median"] = float(np.median([r["follow_stretch"] for r in rows]))
+    result["objects"] = len(rows)
+    return result
+
+
+def check_own(forward, dataset, samples, seed=3):
+    """The network's own prior (own_prior.py), open loop: on samples whose
+    previous frame is a neighbour, its frame-by-frame corners there,
+    decoded at each object's previous centre, become the prior of the current
+    frame (peaks CENTRE_PEAK / CORNER_PEAK); a frame after counts as well (the
+    same motion backwards). Returns the mean corner error
+    (input px) of that prior itself, of the current frame with zero priors and
+    with that prior, and how far the corners move from the zero-prior ones
+    toward it (follow_fraction), with the number of objects. dataset: built
+    with max_frame_gap=2 (the previous frame one before, the same or one after)."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for i in rng.permutation(len(dataset.index)):
+        if len(rows) >= samples:
+            break
+        s = dataset.sample(int(i), np.random.default_rng(int(i)))
+        if abs(int(s["previous_index"]) - int(s["frame_index"])) != 1:
+            continue
+        objects = objects_from_targets(s)
+        if not objects:
+            continue
+        h, w = np.asarray(s["image"]).shape[1:]
+        zero = (np.zeros((1, h, w), np.float32), np.zeros((8, h, w), np.float32))
+        previous = forward(s["pre_img"], s["pre_img"], *zero)
+        own, points = [], []
+        for cell, _, _ in objects:
+            # The previous centre: the object's centre cell plus its tracking target.
+            y, x = cell[1], cell[0]
+            centre = np.array(cell, np.float64) + np.asarray(s["tracking"])[:, y, x]
+            decoded = None if np.asarray(s["tracking_mask"])[0, y, x] <= 0 else \
+                decode_previous(np.asarray(previous["hm"])[0], np.asarray(previous["hps"]), centre, STRIDE)
+            own.append(decoded[0] if decoded is not None else None)
+            if decoded is not None:
+                points += track_points(decoded[0], CENTRE_PEAK, (w, h), None, CORNER_PEAK)
+        runs = {"zero": forward(s["image"], s["pre_img"], *zero),
+                "own": forward(s["image"], s["pre_img"], *render_prior(points, (w, h)))}
+        for (cell, _, corners), prior in zip(objects, own):
+            if prior is None:
+                continue
+            d = {name: decode_at(heads, cell)[0] for name, heads in runs.items()}
+            rows.append(dict(error_prior=np.abs(prior - corners).mean(), error_zero=np.abs(d["zero"] - corners).mean(),
+                             error_own=np.abs(d["own"] - corners).mean(),
+                             follow_own=follow_fraction(d["own"] - d["zero"], prior - d["zero"])))
+    if not rows:
+        return {"objects": 0}
+    result = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
+    result["follow_own_median"] = float(np.median([r["follow_own"] for r in rows]))
     result["objects"] = len(rows)
     return result
 
@@ -136,11 +219,13 @@ def main(argv=None):
     p.add_argument("--data", required=True, help="sequence folder(s) root")
     p.add_argument("--samples", type=int, default=80)
     p.add_argument("--shift", type=float, default=8.0, help="sideways shift of the prior, input px")
+    p.add_argument("--stretch", type=float, default=0.2,
+                   help="the prior's box made this much longer along its x axis (a wrong size), relative")
     p.add_argument("--labels", choices=LABELS, default="canonical")
     a = p.parse_args(argv)
     forward, size = (onnx_forward if a.model.endswith(".onnx") else checkpoint_forward)(a.model)
     dataset = SequenceDataset([a.data], size, augment=False, max_frame_gap=1, empty_prior_prob=0.0, labels=a.labels)
-    r = check(forward, dataset, a.samples, a.shift)
+    r = check(forward, dataset, a.samples, a.shift, stretch=a.stretch)
     if not r["objects"]:
         raise SystemExit(f"{a.data}: no object in {a.samples} samples")
     print(f"{a.model} on {a.data}, {r['objects']} objects (zero priors / priors at the truth):")
@@ -149,7 +234,15 @@ def main(argv=None):
     print(f"  corner log-variance {r['log_var_zero']:.3f} / {r['log_var_truth']:.3f}")
     print(f"  a prior shifted {a.shift:g} input px moves the corners by {r['follow']:.3f} of it "
           f"(median {r['follow_median']:.3f}; 0: read from the image, 1: copied)")
-
+    print(f"  a prior {a.stretch:g} too long along the box's x axis moves the corners by {r['follow_stretch']:.3f} "
+          f"of its corners' move (median {r['follow_stretch_median']:.3f})")
+    own = check_own(forward, SequenceDataset([a.data], size, augment=False, max_frame_gap=2, empty_prior_prob=0.0,
+                                             labels=a.labels), a.samples)
+    if own["objects"]:
+        print(f"  its own corners on the frame before as the prior ({own['objects']} objects): the prior "
+              f"{own['error_prior']:.2f} input px off; the corners {own['error_zero']:.2f} with zero priors, "
+              f"{own['error_own']:.2f} with it, moved {own['follow_own']:.3f} of the way to it "
+              f"(median {own['follow_own_median']:.3f})")
 
 if __name__ == "__main__":
     main()

@@ -19,6 +19,7 @@ from . import losses as L
 from . import model as M
 from .data import LABELS, SequenceDataset, list_sequences
 from .negatives import PhotoCollage
+from .own_prior import replace_with_own_priors
 from .prior_noise import PriorNoiseParams
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
@@ -92,6 +93,9 @@ def parse_args(argv=None):
                    help="std of a whole-object relative scale error of the prior")
     p.add_argument("--prior-flip", type=float, default=0.1,
                    help="probability that an object's prior corners are labelled as if turned 180 deg about up")
+    p.add_argument("--own-prior-prob", type=float, default=0.0,
+                   help="share of the samples with a prior whose prior is the network's own corners on the "
+                        "previous frame (own_prior.py) in place of the simulated one")
     p.add_argument("--prior-quarter-turn", type=float, default=0.0,
                    help="probability that an object's prior corners are labelled a quarter turn about up off "
                         "(either way), as a canonical-label track's prior is once the view has turned")
@@ -431,6 +435,9 @@ def train(a):
                 raise
             for g in opt.param_groups:
                 g["lr"] = learning_rate(a, step, a.warmup_from) * g.get("lr_scale", 1.0)
+            if a.own_prior_prob > 0:
+                # Seeded by the step: a resumed run draws the same choices.
+                replace_with_own_priors(net, batch, a.own_prior_prob, np.random.default_rng([a.seed, 7, step]))
             outputs = net(batch["image"], batch["pre_img"], batch["pre_hm"], batch["pre_hm_hp"])
             total, terms = L.centerpose_track_loss(outputs, batch, a.loss_weights, a.kld_b)
             opt.zero_grad()

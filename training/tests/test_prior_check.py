@@ -68,8 +68,21 @@ class PriorCheckTest(unittest.TestCase):
             self.assertGreater(r["objects"], 0)
             self.assertAlmostEqual(r["follow"], alpha, delta=0.05, msg=alpha)
             self.assertLess(r["error_zero"], 1e-9)  # zero priors: the exact corners
+            # A box too long along x: the copying network follows its corners as far.
+            self.assertAlmostEqual(r["follow_stretch"], alpha, delta=0.05, msg=alpha)
         # A copying network with a right prior is still right.
         self.assertLess(P.check(copying_net(self.ds, 1.0), self.ds, samples=6)["error_truth"], 1.0)
+
+    def test_the_own_prior_check_reads_back_how_much_a_network_follows_its_own_corners(self):
+        # The copying network's own corners on a neighbouring frame are that
+        # frame's truth: its prior is off by the motion, and it moves alpha of it.
+        ds = D.SequenceDataset(self.tmp.name, 128, augment=False, max_frame_gap=2, empty_prior_prob=0.0)
+        for alpha in (0.0, 0.5, 1.0):
+            r = P.check_own(copying_net(ds, alpha), ds, samples=6)
+            self.assertGreater(r["objects"], 0)
+            self.assertGreater(r["error_prior"], 0.1)  # the objects move between frames
+            self.assertLess(r["error_zero"], 1e-9)
+            self.assertAlmostEqual(r["follow_own"], alpha, delta=0.06, msg=alpha)
 
     def test_a_training_checkpoint_runs_through_the_check(self):
         import torch

@@ -41,6 +41,35 @@ class TrainSmokeTest(unittest.TestCase):
             self.assertEqual([h["step"] for h in history], list(range(1, 24)))
             self.assertEqual(set(history[-1]["terms"]), set(history[0]["terms"]))
 
+    def test_own_priors_go_into_the_steps_when_asked(self):
+        calls = []
+        real = TR.replace_with_own_priors
+
+        def counting(net, batch, prob, rng, *rest):
+            calls.append(prob)
+            changed = real(net, batch, prob, rng, *rest)
+            calls.append(changed)
+            return changed
+        with tempfile.TemporaryDirectory() as d:
+            S.write_dataset(os.path.join(d, "data"), sequences=1, frames=4, width=96, height=72, seed=2)
+            args = ["--data", os.path.join(d, "data"), "--out", os.path.join(d, "run"), "--backbone", "tiny",
+                    "--input-size", "64", "--batch-size", "4", "--steps", "3", "--threads", "1", "--workers", "0",
+                    "--no-augment", "--no-export", "--empty-prior-prob", "0"]
+            TR.replace_with_own_priors = counting
+            try:
+                with redirect_stderr(io.StringIO()), redirect_stdout(io.StringIO()):
+                    self.assertEqual(TR.train(TR.parse_args(args))[0], 0)
+                    self.assertEqual(calls, [])  # off by default
+                    args[args.index("--steps") + 1] = "6"
+                    self.assertEqual(TR.train(TR.parse_args(args + ["--own-prior-prob", "1"]))[0], 0)
+            finally:
+                TR.replace_with_own_priors = real
+        self.assertEqual(calls[0::2], [1.0] * 3)
+        # Every sample with a prior is chosen at 1 (the simulated prior's false
+        # negatives leave a few with none, which keep their zeros).
+        self.assertTrue(all(1 <= n <= 4 for n in calls[1::2]), calls)
+        self.assertGreater(sum(calls[1::2]), 8)
+
     def test_history_packs_into_columns_and_back(self):
         history = [dict(step=1, total=2.5, terms={"hm": 1.5}, grad_norm=3.0, lr=5e-4, time=1.7e9 + 0.25),
                    dict(step=2, total=2.0, terms={"hm": 1.0, "scale_l1": 0.5}, grad_norm=2.0, lr=5e-5,
