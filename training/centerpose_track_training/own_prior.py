@@ -25,11 +25,10 @@ MIN_SCORE = 0.1         # SPEC 5: tracks drawn at or above this score; below, th
 CORNER_PEAK_RANGE = (0.5, 1.0)  # a track's corner confidence k, drawn per corner
 
 
-def previous_objects(hps_mask, hps, tracking_mask, tracking, tracking_hp):
+def previous_objects(hps_mask, tracking_mask, tracking):
     """Per object of one sample that has a previous frame: its previous centre
     (cells, float x y) from the targets (head_targets.md: tracking is the
-    previous centre minus the integer cell, tracking_hp the previous corners
-    minus the current ones). Arrays are C x H x W numpy."""
+    previous centre minus the integer cell). Arrays are C x H x W numpy."""
     out = []
     ys, xs = np.nonzero((hps_mask[0] > 0) & (tracking_mask[0] > 0))
     for y, x in zip(ys, xs):
@@ -91,7 +90,7 @@ def replace_with_own_priors(net, batch, prob, rng, stride=4):
     hps = out["hps"].numpy()
     in_h, in_w = pre_hm.shape[2:]
     for n, i in enumerate(chosen):
-        targets = [batch[k][i].numpy() for k in ("hps_mask", "hps", "tracking_mask", "tracking", "tracking_hp")]
+        targets = [batch[k][i].numpy() for k in ("hps_mask", "tracking_mask", "tracking")]
         points = []
         for centre_cell in previous_objects(*targets):
             decoded = decode_previous(hm[n], hps[n], centre_cell, stride)

@@ -22,7 +22,7 @@ SCORE_LOGIT = 1.0
 
 def targets(batch_size=2):
     t = {k: torch.zeros(batch_size, c, H, W) for k, c in
-         (("hps_mask", 16), ("hps", 16), ("tracking_mask", 2), ("tracking", 2), ("tracking_hp", 16))}
+         (("hps_mask", 16), ("tracking_mask", 2), ("tracking", 2))}
     x, y = CELL
     t["hps_mask"][0, :, y, x] = 1.0
     t["tracking_mask"][0, :, y, x] = 1.0
@@ -62,7 +62,7 @@ def batch(prior_in=(True, True)):
 class OwnPriorTest(unittest.TestCase):
     def test_the_previous_centre_comes_from_the_tracking_target(self):
         t = {k: v[0].numpy() for k, v in targets().items()}
-        centres = O.previous_objects(t["hps_mask"], t["hps"], t["tracking_mask"], t["tracking"], t["tracking_hp"])
+        centres = O.previous_objects(t["hps_mask"], t["tracking_mask"], t["tracking"])
         self.assertEqual(len(centres), 1)
         np.testing.assert_allclose(centres[0], np.add(CELL, TRACKING))
 
