@@ -11,8 +11,10 @@ prior, the one the network itself would give: its frame-by-frame corners on
 the previous image (zero priors, that image as its own previous frame),
 decoded at the object's previous centre, drawn as the tracker draws a track
 (centre peak = the score, corner peaks = a corner confidence). The targets
-stay the truth, so the loss teaches the network to take from its prior what
-is right in it and not its own errors.
+stay the truth, so the loss rewards taking from the prior what is right in
+it. Tried for `box_movenet_op1` (4000 steps, half of the samples with a
+prior): the network followed its own corners as far afterwards, and its gain
+matched as many further steps without own priors (training/README).
 """
 import numpy as np
 import torch
@@ -26,30 +28,28 @@ CORNER_PEAK_RANGE = (0.5, 1.0)  # a track's corner confidence k, drawn per corne
 
 
 def previous_objects(hps_mask, tracking_mask, tracking):
-    """Per object of one sample that has a previous frame: its previous centre
-    (cells, float x y) from the targets (head_targets.md: tracking is the
-    previous centre minus the integer cell). Arrays are C x H x W numpy."""
-    out = []
+    """{centre cell (x, y): previous centre (cells, float x y)} for each object of
+    one sample that has a previous frame, from the targets (head_targets.md:
+    tracking is the previous centre minus the integer cell). Arrays are
+    C x H x W numpy."""
     ys, xs = np.nonzero((hps_mask[0] > 0) & (tracking_mask[0] > 0))
-    for y, x in zip(ys, xs):
-        out.append(np.array([x, y], np.float64) + tracking[:, y, x])
-    return out
+    return {(int(x), int(y)): np.array([x, y], np.float64) + tracking[:, y, x] for y, x in zip(ys, xs)}
 
 
-def decode_previous(hm, hps, centre_cell, stride):
-    """(corners 8 x 2 input px, score) at the score peak within PEAK_SEARCH_CELLS
-    of centre_cell; None if that window is outside the map."""
+def decode_peak(hm, hps, centre_cell, stride, search_cells=PEAK_SEARCH_CELLS):
+    """(corners 8 x 2 input px, score, peak cell (x, y)) at the score peak within
+    search_cells of centre_cell; None if that window is outside the map."""
     h, w = hm.shape
     cx, cy = int(np.floor(centre_cell[0])), int(np.floor(centre_cell[1]))
-    x0, x1 = max(0, cx - PEAK_SEARCH_CELLS), min(w, cx + PEAK_SEARCH_CELLS + 1)
-    y0, y1 = max(0, cy - PEAK_SEARCH_CELLS), min(h, cy + PEAK_SEARCH_CELLS + 1)
+    x0, x1 = max(0, cx - search_cells), min(w, cx + search_cells + 1)
+    y0, y1 = max(0, cy - search_cells), min(h, cy + search_cells + 1)
     if x1 <= x0 or y1 <= y0:
         return None
     window = hm[y0:y1, x0:x1]
     py, px = np.unravel_index(int(np.argmax(window)), window.shape)
     py, px = py + y0, px + x0
     corners = (np.array([px, py], np.float64) + hps[:, py, px].reshape(8, 2)) * stride
-    return corners, float(hm[py, px])
+    return corners, float(hm[py, px]), (px, py)
 
 
 def track_points(corners_px, score, input_wh, rng, corner_peak=None):
@@ -92,8 +92,8 @@ def replace_with_own_priors(net, batch, prob, rng, stride=4):
     for n, i in enumerate(chosen):
         targets = [batch[k][i].numpy() for k in ("hps_mask", "tracking_mask", "tracking")]
         points = []
-        for centre_cell in previous_objects(*targets):
-            decoded = decode_previous(hm[n], hps[n], centre_cell, stride)
+        for centre_cell in previous_objects(*targets).values():
+            decoded = decode_peak(hm[n], hps[n], centre_cell, stride)
             if decoded is not None and decoded[1] >= MIN_SCORE:
                 points += track_points(decoded[0], decoded[1], (in_w, in_h), rng)
         h1, h8 = render_prior(points, (in_w, in_h))

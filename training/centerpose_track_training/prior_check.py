@@ -27,7 +27,7 @@ import os
 import numpy as np
 
 from .data import LABELS, SequenceDataset
-from .own_prior import decode_previous, track_points
+from .own_prior import decode_peak, previous_objects, track_points
 from .prior_noise import render_prior
 from .targets import heatmap_radius
 
@@ -79,15 +79,10 @@ def truth_prior(objects, input_wh, shift_px=(0.0, 0.0), stretch=0.0):
 def decode_at(heads, cell):
     """(corners 8 x 2 input px, centre score, mean corner log-variance) at the
     centre-score peak within PEAK_SEARCH_CELLS of cell."""
-    hm = np.asarray(heads["hm"])[0]
-    x, y = cell
-    y0, x0 = max(0, y - PEAK_SEARCH_CELLS), max(0, x - PEAK_SEARCH_CELLS)
-    window = hm[y0:y + PEAK_SEARCH_CELLS + 1, x0:x + PEAK_SEARCH_CELLS + 1]
-    py, px = np.unravel_index(int(np.argmax(window)), window.shape)
-    py, px = py + y0, px + x0
-    corners = (np.array([px, py], np.float64) + np.asarray(heads["hps"])[:, py, px].reshape(8, 2)) * STRIDE
+    corners, score, (px, py) = decode_peak(np.asarray(heads["hm"])[0], np.asarray(heads["hps"]), cell, STRIDE,
+                                           PEAK_SEARCH_CELLS)
     log_var = float(np.mean(np.asarray(heads["hps_uncertainty"])[:, py, px])) if "hps_uncertainty" in heads else np.nan
-    return corners, float(hm[py, px]), log_var
+    return corners, score, log_var
 
 
 def follow_fraction(moved, prior_moved):
@@ -156,13 +151,11 @@ def check_own(forward, dataset, samples, seed=3):
         h, w = np.asarray(s["image"]).shape[1:]
         zero = (np.zeros((1, h, w), np.float32), np.zeros((8, h, w), np.float32))
         previous = forward(s["pre_img"], s["pre_img"], *zero)
+        centres = previous_objects(*(np.asarray(s[k]) for k in ("hps_mask", "tracking_mask", "tracking")))
         own, points = [], []
         for cell, _, _ in objects:
-            # The previous centre: the object's centre cell plus its tracking target.
-            y, x = cell[1], cell[0]
-            centre = np.array(cell, np.float64) + np.asarray(s["tracking"])[:, y, x]
-            decoded = None if np.asarray(s["tracking_mask"])[0, y, x] <= 0 else \
-                decode_previous(np.asarray(previous["hm"])[0], np.asarray(previous["hps"]), centre, STRIDE)
+            decoded = None if cell not in centres else \
+                decode_peak(np.asarray(previous["hm"])[0], np.asarray(previous["hps"]), centres[cell], STRIDE)
             own.append(decoded[0] if decoded is not None else None)
             if decoded is not None:
                 points += track_points(decoded[0], CENTRE_PEAK, (w, h), None, CORNER_PEAK)

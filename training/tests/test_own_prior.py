@@ -64,7 +64,7 @@ class OwnPriorTest(unittest.TestCase):
         t = {k: v[0].numpy() for k, v in targets().items()}
         centres = O.previous_objects(t["hps_mask"], t["tracking_mask"], t["tracking"])
         self.assertEqual(len(centres), 1)
-        np.testing.assert_allclose(centres[0], np.add(CELL, TRACKING))
+        np.testing.assert_allclose(centres[CELL], np.add(CELL, TRACKING))
 
     def test_the_corners_are_decoded_at_the_score_peak_near_it(self):
         hm = np.zeros((H, W))
@@ -72,10 +72,11 @@ class OwnPriorTest(unittest.TestCase):
         hm[1, 1] = 0.95  # a stronger peak, but farther than PEAK_SEARCH_CELLS
         hps = np.zeros((16, H, W))
         hps[:, PEAK_CELL[1], PEAK_CELL[0]] = HPS.reshape(-1)
-        corners, score = O.decode_previous(hm, hps, np.add(CELL, TRACKING), STRIDE)
+        corners, score, peak = O.decode_peak(hm, hps, np.add(CELL, TRACKING), STRIDE)
         self.assertAlmostEqual(score, 0.8)
+        self.assertEqual(peak, PEAK_CELL)
         np.testing.assert_allclose(corners, (np.array(PEAK_CELL) + HPS) * STRIDE)
-        self.assertIsNone(O.decode_previous(hm, hps, np.array([-10.0, -10.0]), STRIDE))
+        self.assertIsNone(O.decode_peak(hm, hps, np.array([-10.0, -10.0]), STRIDE))
 
     def test_a_chosen_sample_gets_the_networks_own_track(self):
         net, b = StubNet(), batch()
