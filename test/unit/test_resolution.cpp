@@ -178,8 +178,9 @@ TEST(ResolutionTest, TheShippedModelGivesTheSameTracksAtEverySize) {
   // width): box_movenet_dr6 1.38 x the 4:3 error, box_movenet_dr7 1.66 x,
   // box_movenet_ft1 1.72 x. With one scene at every size (Rng::child) the two
   // sizes of each aspect agree within 3 % and box_movenet_ft1 is at 1.80 x,
-  // box_movenet_op1 (trained on its own priors) at 1.86 x. The bound, set 0.1
-  // above box_movenet_ft1's, keeps the ratio from growing further.
+  // box_movenet_op1 (trained on its own priors) at 1.86 x, box_movenet_op2
+  // (8000 steps more) at 1.85 x. The bound, set 0.1 above box_movenet_ft1's,
+  // keeps the ratio from growing further.
   expectTheSameTracksAtEverySize(runShippedModel, 1, 1.9);
 }
 
