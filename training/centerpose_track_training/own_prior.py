@@ -14,7 +14,9 @@ decoded at the object's previous centre, drawn as the tracker draws a track
 stay the truth, so the loss rewards taking from the prior what is right in
 it. Tried for `box_movenet_op1` (4000 steps, half of the samples with a
 prior): the network followed its own corners as far afterwards, and its gain
-matched as many further steps without own priors (training/README).
+matched as many further steps without own priors; after 8000 more
+(`box_movenet_op2`) it followed them less, 0.21 of the way against 0.28
+(training/README).
 """
 import numpy as np
 import torch
