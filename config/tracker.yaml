@@ -143,4 +143,5 @@ core:
   prior_min_score: 0.1         # tracks drawn into the prior at or above this score
   prior_min_overlap: 0.7       # CornerNet radius overlap of the blobs
   prior_at_filtered_corners: true  # corner blobs at the Kalman-filtered corners; false: reprojected from the pose (SPEC 5), which feeds drifted dimensions back
+  # prior_corner_peak_scale: 1.0  # (*) corner blob peak = this x the corner's confidence k (1: SPEC 5); lower: the network reads the corners more from the image, less from its prior
   prior_every_n_frames: 1      # the prior into the network on one frame in n, zeros between (1: every frame, the paper; 2 scores higher on renders with the shipped model, lower mean IoU on the real cube: params.h)

@@ -135,7 +135,7 @@ class Reader {
 
 // The tracker constants a description may tune for its network: one row each,
 // read, checked and applied by the loops below (docs/model_description.md).
-enum class TunedRange { kPositive, kUnitInterval, kPair };  // kPair: confidence_a > confidence_b > 0
+enum class TunedRange { kPositive, kUnitInterval, kPositiveUnit, kPair };  // kPositiveUnit: (0, 1]; kPair: a > b > 0
 struct TunedConstant {
   const char* key;  // the description key = the CoreParams field = the node's core/ parameter
   std::optional<double> ModelDescription::*in_description;
@@ -157,6 +157,8 @@ const TunedConstant kTunedConstants[] = {
      TunedRange::kUnitInterval},
     {"output_min_score", &ModelDescription::output_min_score, &CoreParams::output_min_score,
      &CoreParams::FromModel::output_min_score, TunedRange::kUnitInterval},
+    {"prior_corner_peak_scale", &ModelDescription::prior_corner_peak_scale, &CoreParams::prior_corner_peak_scale,
+     &CoreParams::FromModel::prior_corner_peak_scale, TunedRange::kPositiveUnit},
 };
 
 }  // namespace
@@ -224,6 +226,7 @@ std::string validateModelDescription(const ModelDescription& d) {
       return key + " must be a finite number > 0";
     if (c.range == TunedRange::kUnitInterval && !(*value >= 0.0 && *value <= 1.0))
       return key + " must lie in [0, 1]";
+    if (c.range == TunedRange::kPositiveUnit && !(*value > 0.0 && *value <= 1.0)) return key + " must lie in (0, 1]";
   }
   if (d.confidence_a.has_value() != d.confidence_b.has_value())
     return "'confidence_a' and 'confidence_b' come together";

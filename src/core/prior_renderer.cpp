@@ -1,5 +1,6 @@
 // PriorRenderer: SPEC section 5. Track centres and filtered corners become
-// Gaussian blobs whose peaks carry the track score and the corner confidence k.
+// Gaussian blobs whose peaks carry the track score and the corner confidence k
+// (times prior_corner_peak_scale, 1 in the SPEC).
 #include "centerpose_track/core/prior_renderer.h"
 
 #include <algorithm>
@@ -59,7 +60,8 @@ void PriorRenderer::render(const std::vector<Track>& tracks, const Letterbox& L,
     for (int j = 0; j < kNumCorners; ++j) {
       const Eigen::Vector2d& corner_px = reprojected ? t.reprojected_px[j + 1] : t.corner_px[j];
       if (toPixel(L.imageToInput(corner_px), &x, &y))
-        drawGaussian(out->pre_hm_hp.channel(j), W, H, x, y, r, clampPeak(t.corner_confidence[j]));
+        drawGaussian(out->pre_hm_hp.channel(j), W, H, x, y, r,
+                     clampPeak(params_.prior_corner_peak_scale * t.corner_confidence[j]));
     }
   }
 }

@@ -67,6 +67,8 @@ void readCoreParams(const ros::NodeHandle& core, CoreParams* p) {
   read(core, "prior_min_overlap", &p->prior_min_overlap);
   read(core, "prior_at_filtered_corners", &p->prior_at_filtered_corners);
   read(core, "prior_every_n_frames", &p->prior_every_n_frames);
+  read(core, "prior_corner_peak_scale", &p->prior_corner_peak_scale);
+  if (core.hasParam("prior_corner_peak_scale")) p->from_model.prior_corner_peak_scale = false;
 }
 
 bool fail(std::string* error, const std::string& message) {

@@ -66,6 +66,8 @@ void usage() {
          "  --prior-corners NAME  the prior's corner blobs at the filtered corners (filtered, the default)\n"
          "                        or reprojected from the pose (reprojected, SPEC 5)\n"
          "  --prior-every N       the prior heatmaps on one frame in N, zeros between (default 1)\n"
+         "  --prior-corner-peak S  the prior's corner blobs peak at S x k, in (0, 1] (default: the model\n"
+         "                        description's, else 1)\n"
          "  --output-min-confidence K  the output gate: tracks out above this mean corner confidence\n"
          "                        (default: the model description's, else 0.25)\n"
          "  --output-min-score S  ... or, up to confirm_hits or while out the frame before, matched to a\n"
@@ -205,6 +207,10 @@ bool parseArgs(int argc, char** argv, Options* o) {
     else if (a == "--refine-dims") r.core.pnp_refine_dimensions = std::stoi(value()) != 0;
     else if (a == "--prior-corners") r.core.prior_at_filtered_corners = parsePriorCorners(value());
     else if (a == "--prior-every") r.core.prior_every_n_frames = std::stoi(value());
+    else if (a == "--prior-corner-peak") {
+      r.core.prior_corner_peak_scale = std::stod(value());
+      r.core.from_model.prior_corner_peak_scale = false;
+    }
     else if (a == "--output-min-confidence") {
       r.core.output_min_mean_confidence = std::stod(value());
       r.core.from_model.output_min_mean_confidence = false;

@@ -119,12 +119,13 @@ TEST(ModelDescriptionTest, TunedTrackerConstantsComeWithTheModelUnlessTheUserSet
   EXPECT_DOUBLE_EQ(untouched.process_noise_px2, defaults.process_noise_px2);
   EXPECT_DOUBLE_EQ(untouched.output_min_mean_confidence, defaults.output_min_mean_confidence);
   EXPECT_DOUBLE_EQ(untouched.output_min_score, defaults.output_min_score);
+  EXPECT_DOUBLE_EQ(untouched.prior_corner_peak_scale, 1.0);
 
   const std::string path = writeTemp(
       "tuned.yaml", mutated("tiny_cpt", "channel_order",
                             "channel_order: bgr\nprocess_noise_px2: 0.32\npnp_min_confidence: 0.05\n"
                             "output_min_mean_confidence: 0.1\nconfidence_a: 10.8\nconfidence_b: 3.6\n"
-                            "output_min_score: 0.6"));
+                            "output_min_score: 0.6\nprior_corner_peak_scale: 0.5"));
   ModelDescription d;
   ASSERT_TRUE(loadModelDescription(path, &d, &error)) << error;
   const CoreParams model = paramsForModel(defaults, d);
@@ -134,6 +135,7 @@ TEST(ModelDescriptionTest, TunedTrackerConstantsComeWithTheModelUnlessTheUserSet
   EXPECT_DOUBLE_EQ(model.confidence_a, 10.8);
   EXPECT_DOUBLE_EQ(model.confidence_b, 3.6);
   EXPECT_DOUBLE_EQ(model.output_min_score, 0.6);
+  EXPECT_DOUBLE_EQ(model.prior_corner_peak_scale, 0.5);
   CoreParams user;
   user.process_noise_px2 = 2.0;
   user.from_model.process_noise = false;
@@ -141,12 +143,15 @@ TEST(ModelDescriptionTest, TunedTrackerConstantsComeWithTheModelUnlessTheUserSet
   user.from_model.output_min_mean_confidence = false;
   user.output_min_score = 1.01;
   user.from_model.output_min_score = false;
+  user.prior_corner_peak_scale = 0.75;
+  user.from_model.prior_corner_peak_scale = false;
   const CoreParams kept = paramsForModel(user, d);
   EXPECT_DOUBLE_EQ(kept.process_noise_px2, 2.0);
   EXPECT_DOUBLE_EQ(kept.output_min_mean_confidence, 0.5);
   EXPECT_DOUBLE_EQ(kept.pnp_min_confidence, 0.05);  // not set by the user: the model's
   EXPECT_DOUBLE_EQ(kept.confidence_a, 10.8);
   EXPECT_DOUBLE_EQ(kept.output_min_score, 1.01);
+  EXPECT_DOUBLE_EQ(kept.prior_corner_peak_scale, 0.75);
 
   for (const auto& bad : {std::make_pair("process_noise_px2: 0", "'process_noise_px2' must be a finite number > 0"),
                           std::make_pair("process_noise_px2: x", "'process_noise_px2' must be a number"),
@@ -156,7 +161,10 @@ TEST(ModelDescriptionTest, TunedTrackerConstantsComeWithTheModelUnlessTheUserSet
                                          "must be finite with confidence_a > confidence_b > 0"),
                           std::make_pair("output_min_mean_confidence: -0.1",
                                          "'output_min_mean_confidence' must lie in [0, 1]"),
-                          std::make_pair("output_min_score: 1.2", "'output_min_score' must lie in [0, 1]")}) {
+                          std::make_pair("output_min_score: 1.2", "'output_min_score' must lie in [0, 1]"),
+                          std::make_pair("prior_corner_peak_scale: 0", "'prior_corner_peak_scale' must lie in (0, 1]"),
+                          std::make_pair("prior_corner_peak_scale: 1.5",
+                                         "'prior_corner_peak_scale' must lie in (0, 1]")}) {
     const std::string bad_path =
         writeTemp("bad_tuned.yaml", mutated("tiny_cpt", "channel_order", std::string("channel_order: bgr\n") + bad.first));
     ModelDescription b;

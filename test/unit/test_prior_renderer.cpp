@@ -127,6 +127,27 @@ TEST(PriorRendererTest, CornersAtTheFilteredCornersOrReprojectedFromThePose) {
   EXPECT_EQ(filtered.pre_hm.data, reprojected.pre_hm.data);  // the centre blob does not change
 }
 
+// prior_corner_peak_scale weakens the corner blobs alone: peaks s x k at the
+// same places with the same radius; the centre blob stays at the score.
+TEST(PriorRendererTest, CornerPeakScaleScalesTheCornerBlobsOnly) {
+  const Letterbox L(640, 480, cv::Size(256, 192));
+  const Track t = makeTrack(0.8, Eigen::Vector4d(150, 120, 380, 330));
+  CoreParams half;
+  half.prior_corner_peak_scale = 0.5;
+  const PriorHeatmaps full = PriorRenderer(CoreParams()).render({t}, L);
+  const PriorHeatmaps weak = PriorRenderer(half).render({t}, L);
+  EXPECT_EQ(full.pre_hm.data, weak.pre_hm.data);
+  ASSERT_EQ(full.pre_hm_hp.data.size(), weak.pre_hm_hp.data.size());
+  size_t drawn = 0;
+  for (size_t i = 0; i < full.pre_hm_hp.data.size(); ++i) {
+    EXPECT_NEAR(weak.pre_hm_hp.data[i], 0.5f * full.pre_hm_hp.data[i], 1e-6f) << i;
+    drawn += full.pre_hm_hp.data[i] > 0.0f;
+  }
+  EXPECT_GT(drawn, size_t(8 * 9));  // every corner drew a blob, not a point
+  for (int j = 0; j < kNumCorners; ++j)
+    EXPECT_FLOAT_EQ(at(weak.pre_hm_hp, j, L.imageToInput(t.corner_px[j])), 0.5f * float(t.corner_confidence[j]));
+}
+
 TEST(PriorRendererTest, OverlappingTracksCombineByMaxAndBuffersAreReused) {
   const Letterbox L(640, 480, 512);
   const Track a = makeTrack(0.5, Eigen::Vector4d(100, 100, 300, 300));

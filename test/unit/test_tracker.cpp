@@ -382,6 +382,8 @@ TEST(TrackerTest, TheFrontEndsRejectEveryConstantOutOfItsRange) {
       {"prior_min_overlap", [](CoreParams& p) { p.prior_min_overlap = 0.0; }},
       {"prior_min_score", [](CoreParams& p) { p.prior_min_score = 2.0; }},
       {"prior_every_n_frames", [](CoreParams& p) { p.prior_every_n_frames = 0; }},
+      {"prior_corner_peak_scale", [](CoreParams& p) { p.prior_corner_peak_scale = 0.0; }},
+      {"prior_corner_peak_scale", [](CoreParams& p) { p.prior_corner_peak_scale = std::nan(""); }},
   };
   for (const auto& [name, set] : bad) {
     CoreParams p;

@@ -20,7 +20,7 @@ from .targets import input_width_height
 # docs/model_description.md), tuned after training on tuning scenes only, so the
 # export takes them as arguments (--tracker KEY=VALUE) rather than from the run.
 TRACKER_CONSTANTS = ("process_noise_px2", "confidence_a", "confidence_b", "pnp_min_confidence",
-                     "output_min_mean_confidence", "output_min_score")
+                     "output_min_mean_confidence", "output_min_score", "prior_corner_peak_scale")
 CONFIDENCE_WEIGHTS = "confidence_weights"  # five numbers: score, shape, fit, hits, bias
 
 

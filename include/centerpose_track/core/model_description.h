@@ -64,6 +64,7 @@ struct ModelDescription {
   std::optional<double> pnp_min_confidence;          // [k], 0..1
   std::optional<double> output_min_mean_confidence;  // [k], 0..1
   std::optional<double> output_min_score;            // [score], 0..1
+  std::optional<double> prior_corner_peak_scale;     // [x k], (0, 1]
 
   bool hasSparseHeads() const { return !front_model.empty() && !sparse_heads.empty(); }
 
@@ -83,7 +84,7 @@ struct ModelDescription {
 // track's labels, a quarter turn too (relabel_quarter_turn), so its frame stays
 // on the box. The description's confidence_weights replace params.confidence,
 // and its tuned tracker constants (process_noise_px2, confidence_a and _b,
-// pnp_min_confidence, output_min_mean_confidence, output_min_score) the
+// pnp_min_confidence, output_min_mean_confidence, output_min_score, prior_corner_peak_scale) the
 // defaults. Each only where the user did not set it (params.from_model).
 CoreParams paramsForModel(CoreParams params, const ModelDescription& description);
 

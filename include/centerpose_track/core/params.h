@@ -110,6 +110,7 @@ struct CoreParams {
     bool pnp_min_confidence = true;
     bool output_min_mean_confidence = true;
     bool output_min_score = true;
+    bool prior_corner_peak_scale = true;
   } from_model;
 
   // --- PnP (SPEC 3) ---
@@ -135,6 +136,11 @@ struct CoreParams {
   // 640 x 480 blur + noise (48 scenes) 0.688 -> 0.702, 1280 x 720 (16) 0.686 ->
   // 0.698, 640 x 480 (16) 0.675 -> 0.673, 320 x 240 (48) 0.645 -> 0.645.
   bool prior_at_filtered_corners = true;
+  // Corner blob peak = this x the corner's confidence k (1: SPEC 5). The
+  // network takes a corner prior that looks right, right or wrong; a weaker
+  // blob lets its own reading of the image weigh more. Tuned per network
+  // (model description, models/README.md "Which part of the prior costs").
+  double prior_corner_peak_scale = 1.0;
   // The prior heatmaps fed on one frame in n, zeros on the others (1: every
   // frame, the paper; not in it otherwise). The network follows its own prior
   // in part, so a track's corner error can grow from frame to frame; a frame
@@ -205,6 +211,8 @@ inline const char* coreParamsError(const CoreParams& c) {
   if (!unit(c.prior_min_score) || !(c.prior_min_overlap > 0.0 && c.prior_min_overlap < 1.0))
     return "core: prior_min_score must lie in [0, 1] and prior_min_overlap in (0, 1)";
   if (c.prior_every_n_frames < 1) return "core: prior_every_n_frames must be >= 1";
+  if (!(c.prior_corner_peak_scale > 0.0 && c.prior_corner_peak_scale <= 1.0))
+    return "core: prior_corner_peak_scale must lie in (0, 1]";
   return nullptr;
 }
 
