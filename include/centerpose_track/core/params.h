@@ -138,8 +138,11 @@ struct CoreParams {
   bool prior_at_filtered_corners = true;
   // Corner blob peak = this x the corner's confidence k (1: SPEC 5). The
   // network takes a corner prior that looks right, right or wrong; a weaker
-  // blob lets its own reading of the image weigh more. Tuned per network
-  // (model description, models/README.md "Which part of the prior costs").
+  // blob lets its own reading of the image weigh more. Tuned per network, so
+  // the model description may set it. box_movenet_op2, tuning scenes, full
+  // AP@0.5 at 1 / 0.75 / 0.5 / 0.25: 640 x 480 0.716 / 0.723 / 0.736 / 0.742;
+  // 0.5 at 1280 x 720 0.681 -> 0.703, 320 x 240 0.710 -> 0.718
+  // (models/README.md, "The corner blobs' peak").
   double prior_corner_peak_scale = 1.0;
   // The prior heatmaps fed on one frame in n, zeros on the others (1: every
   // frame, the paper; not in it otherwise). The network follows its own prior
