@@ -142,7 +142,7 @@ struct CoreParams {
   // the model description may set it. box_movenet_op2, tuning scenes, full
   // AP@0.5 at 1 / 0.75 / 0.5 / 0.25: 640 x 480 0.716 / 0.723 / 0.736 / 0.742;
   // 0.5 at 1280 x 720 0.681 -> 0.703, 320 x 240 0.710 -> 0.718
-  // (models/README.md, "The corner blobs' peak").
+  // (models/README.md, "The corner blobs' peak as a tracker constant").
   double prior_corner_peak_scale = 1.0;
   // The prior heatmaps fed on one frame in n, zeros on the others (1: every
   // frame, the paper; not in it otherwise). The network follows its own prior
