@@ -31,8 +31,17 @@ void makeDistortionMaps(const CameraIntrinsics& camera, cv::Mat* map_x, cv::Mat*
 }
 
 void applyMotionBlur(cv::Mat& image_bgr, double dx, double dy) {
-  const double length = std::hypot(dx, dy);
+  double length = std::hypot(dx, dy);
   if (length < 0.75) return;
+  // A close-up's centre can sit near the camera plane, where its image motion
+  // explodes (a 10^5 px kernel was asked for once): cap the streak at a share
+  // of the frame, past anything a camera's shutter gives in the normal scenes.
+  const double max_length = kMaxMotionBlurFraction * std::max(image_bgr.cols, image_bgr.rows);
+  if (length > max_length) {
+    dx *= max_length / length;
+    dy *= max_length / length;
+    length = max_length;
+  }
   const int size = 2 * int(std::ceil(0.5 * length)) + 1;
   cv::Mat kernel = cv::Mat::zeros(size, size, CV_32F);
   const cv::Point2d c(size / 2, size / 2), h(0.5 * dx, 0.5 * dy);  // centre pixel, half the motion

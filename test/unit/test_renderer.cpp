@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "centerpose_track/core/cuboid_pnp.h"
+#include "centerpose_track/render/camera_effects.h"
 #include "centerpose_track/render/ground_truth.h"
 #include "centerpose_track/render/rasterizer.h"
 #include "centerpose_track/render/scene_renderer.h"
@@ -54,6 +55,32 @@ std::string readFile(const fs::path& p) {
 }
 
 }  // namespace
+
+// A close-up's centre near the camera plane once asked for a 10^5 px streak
+// (52 GB of kernel); the streak is capped at a share of the frame instead.
+TEST(CameraEffectsTest, MotionBlurStreakIsCappedAtAShareOfTheFrame) {
+  auto dot = [] {
+    cv::Mat image = cv::Mat::zeros(80, 200, CV_8UC3);
+    image.at<cv::Vec3b>(40, 100) = cv::Vec3b(255, 255, 255);
+    return image;
+  };
+  auto streak_px = [](const cv::Mat& image) {
+    cv::Mat grey, lit;
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+    cv::findNonZero(grey, lit);
+    return cv::boundingRect(lit);
+  };
+  const double cap_px = kMaxMotionBlurFraction * 200;  // 10 px
+  cv::Mat huge = dot(), at_cap = dot(), short_one = dot();
+  applyMotionBlur(huge, 1e6, 0.0);
+  applyMotionBlur(at_cap, cap_px, 0.0);
+  applyMotionBlur(short_one, 4.0, 0.0);
+  EXPECT_EQ(cv::norm(huge, at_cap, cv::NORM_INF), 0.0);  // the same streak as one at the cap
+  EXPECT_LE(streak_px(huge).width, int(cap_px) + 3);
+  EXPECT_GE(streak_px(huge).width, int(cap_px) - 1);
+  EXPECT_EQ(streak_px(huge).height, 1);
+  EXPECT_LT(streak_px(short_one).width, streak_px(huge).width);  // below the cap, unchanged
+}
 
 TEST(RasterizerTest, NearerQuadWinsInAnyDrawOrder) {
   const CameraIntrinsics cam = smallCamera();

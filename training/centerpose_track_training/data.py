@@ -107,8 +107,26 @@ def crop_band(obj, y0, band_h):
     obj["visible_fraction"] *= inside
 
 
-def warp(image, affine, input_size):
-    return cv2.warpAffine(image, affine, input_width_height(input_size), flags=cv2.INTER_LINEAR,
+def pyramid_levels(scale):
+    """letterbox.h's Letterbox::pyramidLevels: halvings before a linear warp that
+    would shrink by more than 2 (and skip source pixels)."""
+    levels = 0
+    while scale < 0.5:
+        scale *= 2.0
+        levels += 1
+    return levels
+
+
+def warp(image, affine, input_size, levels=0):
+    """The node's preprocessing (Letterbox::warpToInput): `levels` pyrDowns, then one
+    linear warp; level pixel u is image pixel 2^levels u. Frames larger than the
+    input must go through the same filter here as in the node, or a network
+    trained on small frames sees other pixels at 1280 x 720."""
+    for _ in range(levels):
+        image = cv2.pyrDown(image)
+    a = np.array(affine, np.float64)
+    a[:, :2] *= float(1 << levels)
+    return cv2.warpAffine(image, a, input_width_height(input_size), flags=cv2.INTER_LINEAR,
                           borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0))
 
 
@@ -212,6 +230,7 @@ class SequenceDataset(Dataset):
                     crop_band(o, y0, band_h)
         # 2. One affine for both frames and all keypoints: letterbox, then augmentation.
         affine = letterbox_affine(w, h, s)
+        levels = pyramid_levels(affine[0, 0])  # from the letterbox alone, as in the node
         flip = False
         if self.augment:
             flip = rng.random() < self.flip_prob
@@ -238,7 +257,7 @@ class SequenceDataset(Dataset):
             prev_input = [dict(keypoints=apply_affine(affine, o["keypoints_px"]),
                                visible_fraction=o["visible_fraction"]) for o in prev_objs]
             pre_hm, pre_hm_hp = noisy_prior_heatmaps(prev_input, s, rng, self.prior)
-        sample = dict(image=normalise(warp(image, affine, s)), pre_img=normalise(warp(pre, affine, s)),
+        sample = dict(image=normalise(warp(image, affine, s, levels)), pre_img=normalise(warp(pre, affine, s, levels)),
                       pre_hm=pre_hm, pre_hm_hp=pre_hm_hp, frame_index=np.int64(t), previous_index=np.int64(k),
                       flipped=np.int64(flip))
         sample.update(targets)

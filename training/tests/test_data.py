@@ -23,6 +23,29 @@ def corners_cells(sample):
 
 
 class ImageOpsTest(unittest.TestCase):
+    def test_pyramid_levels_follow_the_letterbox_rule(self):
+        # Letterbox::pyramidLevels: halve while the warp would shrink by more than 2.
+        for scale, levels in [(1.25, 0), (0.8, 0), (0.5, 0), (0.4, 1), (0.25, 1), (0.2, 2), (0.1333, 2), (0.12, 3)]:
+            self.assertEqual(D.pyramid_levels(scale), levels, scale)
+
+    def test_warp_through_the_pyramid_keeps_the_geometry(self):
+        # A bright dot at image pixel (200, 120) of a 400 x 240 frame lands at the
+        # same input pixel with or without the pyramid (scale 0.2: two levels); a
+        # 1-pixel dot that a plain 0.2 warp steps over still shows through it.
+        image = np.zeros((240, 400, 3), np.uint8)
+        image[118:123, 198:203] = 255
+        affine = np.array([[0.2, 0, 3.0], [0, 0.2, 2.0]])
+        plain = D.warp(image, affine, 96, 0)[..., 0].astype(np.float64)
+        filtered = D.warp(image, affine, 96, 2)[..., 0].astype(np.float64)
+        for out in (plain, filtered):
+            y, x = np.unravel_index(np.argmax(out), out.shape)
+            self.assertLessEqual(abs(x - (0.2 * 200 + 3)), 1)
+            self.assertLessEqual(abs(y - (0.2 * 120 + 2)), 1)
+        dot = np.zeros((240, 400, 3), np.uint8)
+        dot[121, 201] = 255  # between the plain warp's source samples (multiples of 5)
+        self.assertEqual(D.warp(dot, affine, 96, 0).max(), 0)
+        self.assertGreater(D.warp(dot, affine, 96, 2).max(), 0)
+
     def test_table_normalise_equals_the_formula(self):
         im = np.random.default_rng(0).integers(0, 256, (37, 53, 3), dtype=np.uint8)
         expected = ((im.astype(np.float32) / 255.0 - D.MEAN_BGR) / D.STD_BGR).transpose(2, 0, 1)
@@ -76,8 +99,9 @@ class SequenceDatasetTest(unittest.TestCase):
         s = ds[3]
         seq = ds.sequences[0]
         image = cv2.imread(os.path.join(seq["folder"], seq["frames"][3]["image"]))
-        # 160 x 120 into 64: scale 0.4, shift (0, 8).
-        expected = cv2.warpAffine(image, np.array([[0.4, 0, 0], [0, 0.4, 8]]), (64, 64))
+        # 160 x 120 into 64: scale 0.4, shift (0, 8); below 0.5, so through one
+        # pyrDown first (80 x 60 at scale 0.8), as the node's Letterbox does.
+        expected = cv2.warpAffine(cv2.pyrDown(image), np.array([[0.8, 0, 0], [0, 0.8, 8]]), (64, 64))
         np.testing.assert_allclose(s["image"].numpy(), D.normalise(expected), atol=1e-5)
         self.assertEqual(float(s["image"][:, 0, 0].sub(torch.tensor(-D.MEAN_BGR / D.STD_BGR)).abs().max()), 0.0)
         kp = np.array(seq["frames"][3]["objects"][0]["keypoints_px"])[1:]
@@ -89,7 +113,7 @@ class SequenceDatasetTest(unittest.TestCase):
         s = ds[3]
         seq = ds.sequences[0]
         image = cv2.imread(os.path.join(seq["folder"], seq["frames"][3]["image"]))
-        expected = cv2.warpAffine(image, np.array([[0.4, 0, 0], [0, 0.4, 0]]), (64, 48))
+        expected = cv2.warpAffine(cv2.pyrDown(image), np.array([[0.8, 0, 0], [0, 0.8, 0]]), (64, 48))
         np.testing.assert_allclose(s["image"].numpy(), D.normalise(expected), atol=1e-5)
         self.assertEqual(tuple(s["pre_hm_hp"].shape), (8, 48, 64))
         self.assertEqual(tuple(s["hm"].shape), (1, 12, 16))

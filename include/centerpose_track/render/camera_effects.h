@@ -14,7 +14,11 @@ namespace render {
 // the distorted camera: for every output pixel, where it is in the pinhole image.
 void makeDistortionMaps(const CameraIntrinsics& camera, cv::Mat* map_x, cv::Mat* map_y);
 
-// Linear motion blur of length_px along direction (dx, dy), kernel normalised.
+// Longest motion streak, as a share of the image's larger side.
+constexpr double kMaxMotionBlurFraction = 0.05;
+
+// Linear motion blur of length_px along direction (dx, dy), kernel normalised;
+// the length is capped at kMaxMotionBlurFraction of the image's larger side.
 void applyMotionBlur(cv::Mat& image_bgr, double dx_px, double dy_px);
 
 // Multiplies by gain * vignette (CV_32F, same size) and adds Gaussian noise of
