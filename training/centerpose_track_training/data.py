@@ -119,9 +119,9 @@ def pyramid_levels(scale):
 
 def warp(image, affine, input_size, levels=0):
     """The node's preprocessing (Letterbox::warpToInput): `levels` pyrDowns, then one
-    linear warp; level pixel u is image pixel 2^levels u. Frames larger than the
-    input must go through the same filter here as in the node, or a network
-    trained on small frames sees other pixels at 1280 x 720."""
+    linear warp; level pixel u is image pixel 2^levels u. A frame over twice the
+    input must be filtered here as in the node, or training shows the network
+    aliasing that the node never feeds it."""
     for _ in range(levels):
         image = cv2.pyrDown(image)
     a = np.array(affine, np.float64)
