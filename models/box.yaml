@@ -1,6 +1,6 @@
 %YAML:1.0
 ---
-# Written by centerpose_track_training.export (backbone movenet): run box_movenet_op2, step 72000 (weights: moving average, decay 0.999 per step).
+# Written by centerpose_track_training.export (backbone movenet): run box_movenet_op5, step 80000 (weights: moving average, decay 0.999 per step).
 name: box
 category: box
 architecture: centerpose_track
