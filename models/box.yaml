@@ -20,3 +20,4 @@ corner_labels: canonical
 # Tracker constants tuned for this network on tuning scenes only (models/README.md, "Tracker constants").
 process_noise_px2: 0.32
 output_min_score: 0.6
+prior_corner_peak_scale: 0.5
