@@ -180,7 +180,8 @@ TEST(ResolutionTest, TheShippedModelGivesTheSameTracksAtEverySize) {
   // sizes of each aspect agree within 3 % and box_movenet_ft1 is at 1.80 x,
   // box_movenet_op1 (trained on its own priors) at 1.86 x, box_movenet_op2
   // (8000 steps more) at 1.85 x, box_movenet_op5 (13 % of its samples
-  // rendered at 640 x 480 and 1280 x 720) at 1.53 x. The bound, set 0.1 above
+  // rendered at 640 x 480 and 1280 x 720) at 1.53 x, 1.64 x with the prior's
+  // corner peak at 0.5 as box.yaml ships it. The bound, set 0.1 above
   // box_movenet_ft1's, keeps the ratio from growing further.
   expectTheSameTracksAtEverySize(runShippedModel, 1, 1.9);
 }
